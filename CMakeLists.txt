@@ -48,7 +48,8 @@ target_include_directories(horde_core PUBLIC ${PROJECT_SOURCE_DIR}/include
 target_compile_options(horde_core PRIVATE ${HORDE_WARNINGS})
 target_link_libraries(horde_core PUBLIC fmt::fmt nlohmann_json::nlohmann_json
                                         Threads::Threads
-                                 PRIVATE spdlog::spdlog)
+                                 PRIVATE spdlog::spdlog muparser::muparser
+                                         tomlplusplus::tomlplusplus)
 set_target_properties(horde_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---- the command-line tool ---------------------------------------------------
