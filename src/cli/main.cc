@@ -10,8 +10,11 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/baird.h"
+#include "cli/bench.h"
+#include "cli/check.h"
 #include "cli/common.h"
 #include "cli/learn.h"
+#include "cli/run.h"
 
 int main(int argc, char** argv) {
   using horde::cli::Subcommand;
@@ -21,6 +24,9 @@ int main(int argc, char** argv) {
     const std::vector<Subcommand> commands = {
         horde::cli::add_learn_command(app),
         horde::cli::add_baird_command(app),
+        horde::cli::add_bench_command(app),
+        horde::cli::add_check_command(app),
+        horde::cli::add_run_command(app),
     };
     try {
       app.parse(argc, argv);

@@ -7,6 +7,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "horde/learners/learner_state.h"
+
 namespace horde {
 namespace {
 
@@ -16,6 +18,7 @@ struct Overloaded : Ts... {
 };
 template <class... Ts>
 Overloaded(Ts...) -> Overloaded<Ts...>;
+
 
 }  // namespace
 
@@ -97,6 +100,25 @@ bool FeatureSet::compute(std::span<const double> inputs, int last_action, Sparse
   ++diagnostics_.computes;
   if (!healthy) ++diagnostics_.degraded_computes;
   return healthy;
+}
+
+void FeatureSet::visit_state(StateVisitor& v) {
+  for (std::size_t c = 0; c < components_.size(); ++c) {
+    if (auto* tc = std::get_if<TileCoder>(&components_[c])) {
+      PrefixedVisitor part(fmt::format("c{}/", c), v);
+      tc->visit_state(part);
+    }
+  }
+  FeatureDiagnostics& d = diagnostics_;
+  std::uint64_t counters[] = {d.computes, d.degraded_computes, d.non_finite_inputs,
+                              d.merged_tiles, d.invalid_actions};
+  v.visit("diagnostics", std::span<std::uint64_t>(counters));
+  if (!v.loading() || !v.ok()) return;
+  d.computes = counters[0];
+  d.degraded_computes = counters[1];
+  d.non_finite_inputs = counters[2];
+  d.merged_tiles = counters[3];
+  d.invalid_actions = counters[4];
 }
 
 }  // namespace horde

@@ -10,6 +10,7 @@
 #include "features/hash_mix.h"
 #include "features/tiling.h"
 #include "horde/features/hashed_tiles.h"
+#include "horde/learners/learner_state.h"
 
 namespace horde {
 namespace {
@@ -208,6 +209,30 @@ bool TileCoder::append(std::span<const double> inputs, FeatureIndex offset, Spar
   diagnostics->non_finite_inputs += bad;
   for (std::size_t i = 0; i < kept; ++i) x->push_back(offset + out_[i]);
   return bad == 0;
+}
+
+void TileCoder::visit_state(StateVisitor& v) {
+  if (!iht_) return;
+  std::vector<std::int64_t> keys, lengths;
+  if (!v.loading()) iht_->export_tuples(&keys, &lengths);
+  std::uint64_t overfull = iht_->overfull_count();
+  v.visit("iht_keys", keys);
+  v.visit("iht_lengths", lengths);
+  v.visit("iht_overfull", overfull);
+  if (!v.loading() || !v.ok()) return;
+  // Every tuple this coder stores has the same length: the tiling number and
+  // the inputs (kJoint), or the tiling number, one input and its number.
+  const auto length = static_cast<std::int64_t>(
+      config_.layout == TilingLayout::kJoint ? config_.inputs.size() + 1 : 3);
+  for (std::size_t e = 0; e < lengths.size(); ++e) {
+    if (lengths[e] != length) {
+      v.fail("iht_lengths",
+             fmt::format("tuple {} has {} integers, but {} codes tuples of {}", e, lengths[e],
+                         where(config_), length));
+      return;
+    }
+  }
+  if (Status s = iht_->restore(keys, lengths, overfull); !s.ok()) v.fail("iht_keys", s.message());
 }
 
 }  // namespace horde

@@ -1,5 +1,7 @@
 #include "horde/features/tiles3.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <bit>
 #include <cassert>
@@ -60,6 +62,51 @@ void IHT::reserve(std::size_t entries, std::size_t coords_per_entry) {
 std::span<const std::int64_t> IHT::tuple(std::size_t i) const {
   assert(i < entries_.size());
   return {keys_.data() + entries_[i].offset, static_cast<std::size_t>(entries_[i].length)};
+}
+
+void IHT::export_tuples(std::vector<std::int64_t>* keys,
+                        std::vector<std::int64_t>* lengths) const {
+  // keys_ is already packed in index order.
+  keys->assign(keys_.begin(), keys_.end());
+  lengths->resize(entries_.size());
+  for (std::size_t e = 0; e < entries_.size(); ++e)
+    (*lengths)[e] = static_cast<std::int64_t>(entries_[e].length);
+}
+
+Status IHT::restore(std::span<const std::int64_t> keys, std::span<const std::int64_t> lengths,
+                    std::uint64_t overfull_count) {
+  std::fill(slots_.begin(), slots_.end(), Slot{});
+  entries_.clear();
+  keys_.clear();
+  overfull_count_ = 0;
+  auto fail = [&](std::string message) {
+    std::fill(slots_.begin(), slots_.end(), Slot{});
+    entries_.clear();
+    keys_.clear();
+    return Status::InvalidArgument(std::move(message));
+  };
+  if (lengths.size() > size_)
+    return fail(fmt::format("{} tuples, but the IHT holds at most {}", lengths.size(), size_));
+  std::size_t total = 0;
+  for (std::size_t e = 0; e < lengths.size(); ++e) {
+    if (lengths[e] < 0 || static_cast<std::uint64_t>(lengths[e]) > keys.size() - total)
+      return fail(fmt::format("tuple {} has length {}, beyond the {} integers given", e,
+                              lengths[e], keys.size()));
+    total += static_cast<std::size_t>(lengths[e]);
+  }
+  if (total != keys.size())
+    return fail(fmt::format("the tuple lengths add up to {}, but {} integers were given", total,
+                            keys.size()));
+  reserve(lengths.size(), lengths.empty() ? 0 : keys.size() / lengths.size());
+  std::size_t offset = 0;
+  for (std::size_t e = 0; e < lengths.size(); ++e) {
+    const auto length = static_cast<std::size_t>(lengths[e]);
+    if (get_index(keys.subspan(offset, length)) != e)
+      return fail(fmt::format("tuple {} repeats an earlier tuple", e));
+    offset += length;
+  }
+  overfull_count_ = overfull_count;
+  return Status::Ok();
 }
 
 FeatureIndex IHT::get_index(std::span<const std::int64_t> coords, bool readonly) {

@@ -56,6 +56,8 @@
 #include <cmath>
 #include <limits>
 
+#include "horde/learners/learner_state.h"
+
 namespace horde {
 
 Status ValidateOnlineReturnSpec(const OnlineReturnSpec& spec) {
@@ -114,6 +116,81 @@ std::size_t OnlineReturns::memory_bytes() const {
 }
 
 void OnlineReturns::reset_stats() { std::fill(stats_.begin(), stats_.end(), ReturnStats{}); }
+
+void OnlineReturns::abandon_open() {
+  for (std::size_t k = 0; k < n_demons_; ++k) {
+    stats_[k].dropped += t_ - oldest_[k];
+    // Empty queue, as at construction: no open return, an identity newer part.
+    oldest_[k] = t_;
+    split_[k] = t_;
+    a_back_[k] = 0.0;
+    b_back_[k] = 1.0;
+    w_back_[k] = 1.0;
+  }
+}
+
+void OnlineReturns::visit_state(StateVisitor& v) {
+  constexpr std::size_t kMeans = 4, kCounts = 5;
+  const std::size_t kd = n_demons_;
+  v.visit("t", t_);
+  v.visit("work", work_);
+  v.visit("y", std::span<double>(y_));
+  v.visit("a", std::span<double>(a_));
+  v.visit("b", std::span<double>(b_));
+  v.visit("w", std::span<double>(w_));
+  v.visit("oldest", std::span<std::uint64_t>(oldest_));
+  v.visit("split", std::span<std::uint64_t>(split_));
+  v.visit("a_back", std::span<double>(a_back_));
+  v.visit("b_back", std::span<double>(b_back_));
+  v.visit("w_back", std::span<double>(w_back_));
+  // The statistics, as copies (visited as copied arrays, then written back).
+  std::vector<double> means(kd * kMeans);
+  std::vector<std::uint64_t> counts(kd * kCounts);
+  for (std::size_t k = 0; k < kd; ++k) {
+    const ReturnStats& st = stats_[k];
+    double* m = &means[k * kMeans];
+    m[0] = st.mean_return;
+    m[1] = st.mean_prediction;
+    m[2] = st.mean_error;
+    m[3] = st.mse;
+    std::uint64_t* n = &counts[k * kCounts];
+    n[0] = st.count;
+    n[1] = st.excluded;
+    n[2] = st.clipped;
+    n[3] = st.dropped;
+    n[4] = st.nonfinite;
+  }
+  v.visit("stats_means", means);
+  v.visit("stats_counts", std::span<std::uint64_t>(counts));
+  if (!v.loading() || !v.ok()) return;
+  if (means.size() != kd * kMeans) {
+    v.fail("stats_means",
+           fmt::format("has {} values, expected {} (4 per demon)", means.size(), kd * kMeans));
+    return;
+  }
+  for (std::size_t k = 0; k < kd; ++k) {
+    if (!(oldest_[k] <= split_[k] && split_[k] <= t_ && t_ - oldest_[k] < horizon_)) {
+      v.fail("oldest", fmt::format("demon {}: oldest {}, split {} and t {} are not a queue of at "
+                                   "most {} open returns",
+                                   k, oldest_[k], split_[k], t_, horizon_ - 1));
+      return;
+    }
+  }
+  for (std::size_t k = 0; k < kd; ++k) {
+    ReturnStats& st = stats_[k];
+    const double* m = &means[k * kMeans];
+    st.mean_return = m[0];
+    st.mean_prediction = m[1];
+    st.mean_error = m[2];
+    st.mse = m[3];
+    const std::uint64_t* n = &counts[k * kCounts];
+    st.count = n[0];
+    st.excluded = n[1];
+    st.clipped = n[2];
+    st.dropped = n[3];
+    st.nonfinite = n[4];
+  }
+}
 
 // Turns the newer part [split, n] of demon k into suffix maps ending at n+1,
 // newest first, and empties the newer part.

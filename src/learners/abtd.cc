@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -43,6 +44,13 @@ void ABTD<Real, Trace>::do_update(const Transition& t, std::span<const double> c
 template <typename Real, typename Trace>
 double ABTD<Real, Trace>::max_abs_touched(const Transition& t) const {
   return kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1);
+}
+
+template <typename Real, typename Trace>
+void ABTD<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
+  v.visit("nu_pi_tm1", nu_pi_tm1_);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(ABTD);

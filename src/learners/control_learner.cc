@@ -2,6 +2,7 @@
 
 #include <cassert>
 
+#include "horde/learners/learner_state.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -28,6 +29,11 @@ std::size_t ControlLearner<Real>::greedy_action(std::span<const SparseView> phi)
     }
   }
   return best;
+}
+
+template <typename Real>
+void ControlLearner<Real>::visit_state(StateVisitor& v) {
+  v.visit("w", w_.data());
 }
 
 template class ControlLearner<float>;

@@ -1,5 +1,6 @@
 #include "horde/learners/etd_lambda_beta.h"
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -41,6 +42,14 @@ void ETDLambdaBeta<Real, Trace>::do_update(const Transition& t, std::span<const 
 template <typename Real, typename Trace>
 double ETDLambdaBeta<Real, Trace>::max_abs_touched(const Transition& t) const {
   return kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1);
+}
+
+template <typename Real, typename Trace>
+void ETDLambdaBeta<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
+  v.visit("F", F_);
+  v.visit("rho_tm1", rho_tm1_);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(ETDLambdaBeta);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
+#include "horde/learners/learner_state.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -87,6 +88,13 @@ void GQLambda<Real, Trace>::copy_h(std::span<double> out) const {
 template <typename Real, typename Trace>
 void GQLambda<Real, Trace>::set_h(std::span<const double> in) {
   kernels::set_matrix(h_, in);
+}
+
+template <typename Real, typename Trace>
+void GQLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  ControlLearner<Real>::visit_state(v);
+  v.visit("e", e_);
+  v.visit("h", h_.data());
 }
 
 HORDE_INSTANTIATE_CONTROL_LEARNER(GQLambda);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
+#include "horde/learners/learner_state.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -53,6 +54,12 @@ void GreedyABQ<Real, Trace>::do_update(const ActionTransition& t, double cumulan
 template <typename Real, typename Trace>
 double GreedyABQ<Real, Trace>::max_abs_touched(const ActionTransition& t) const {
   return kernels::max_abs_touched_actions(this->w_, e_, t.phi_t, t.phi_tp1);
+}
+
+template <typename Real, typename Trace>
+void GreedyABQ<Real, Trace>::visit_state(StateVisitor& v) {
+  ControlLearner<Real>::visit_state(v);
+  v.visit("e", e_);
 }
 
 HORDE_INSTANTIATE_CONTROL_LEARNER(GreedyABQ);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -72,6 +73,14 @@ void HTDLambda<Real, Trace>::copy_h(std::span<double> out) const {
 template <typename Real, typename Trace>
 void HTDLambda<Real, Trace>::set_h(std::span<const double> in) {
   kernels::set_matrix(h_, in);
+}
+
+template <typename Real, typename Trace>
+void HTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
+  v.visit("z_b", z_b_);
+  v.visit("h", h_.data());
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(HTDLambda);

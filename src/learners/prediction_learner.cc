@@ -2,6 +2,7 @@
 
 #include <cassert>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -18,6 +19,11 @@ double PredictionLearner<Real>::value(SparseView x) const {
   double v = 0.0;
   kernels::dot(w_, x, &v);
   return v;
+}
+
+template <typename Real>
+void PredictionLearner<Real>::visit_state(StateVisitor& v) {
+  v.visit("w", w_.data());
 }
 
 template class PredictionLearner<float>;

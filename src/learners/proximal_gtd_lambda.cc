@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -110,6 +111,13 @@ void ProximalGTDLambda<Real, Trace>::copy_h(std::span<double> out) const {
 template <typename Real, typename Trace>
 void ProximalGTDLambda<Real, Trace>::set_h(std::span<const double> in) {
   kernels::set_matrix(h_, in);
+}
+
+template <typename Real, typename Trace>
+void ProximalGTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
+  v.visit("h", h_.data());
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(ProximalGTDLambda);

@@ -1,9 +1,12 @@
 #include "horde/learners/ptd_lambda.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -174,6 +177,38 @@ void PTDLambda<Real, Trace>::set_h(std::span<const double> in) {
     if (std::any_of(r, r + K, [](Real v) { return v != Real(0); })) {
       in_support_[i] = 1;
       support_.push_back(static_cast<FeatureIndex>(i));
+    }
+  }
+}
+
+template <typename Real, typename Trace>
+void PTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
+  v.visit("h_tilde", h_tilde_.data());
+  v.visit("h_scale", s_);
+  v.visit("h_support", support_);
+  v.visit("h_term_max", h_term_max_);
+  v.visit("renormalisations", renormalisations_);
+  if (!v.loading() || !v.ok()) return;
+  // in_support_ is the set of support_; h_tilde is zero outside it.
+  const std::size_t n = h_tilde_.n_features();
+  const std::size_t K = h_tilde_.n_demons();
+  std::fill(in_support_.begin(), in_support_.end(), 0);
+  for (FeatureIndex i : support_) {
+    if (i >= n || in_support_[i] != 0) {
+      v.fail("h_support", i >= n ? fmt::format("row {} is out of range: {} features", i, n)
+                                 : fmt::format("row {} is listed twice", i));
+      return;
+    }
+    in_support_[i] = 1;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in_support_[i] != 0) continue;
+    const Real* r = h_tilde_.row(i);
+    if (std::any_of(r, r + K, [](Real x) { return x != Real(0); })) {
+      v.fail("h_support", fmt::format("row {} of h_tilde is non-zero but not listed", i));
+      return;
     }
   }
 }

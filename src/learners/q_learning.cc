@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
+#include "horde/learners/learner_state.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -38,6 +39,11 @@ template <typename Real>
 double QLearning<Real>::max_abs_touched(const ActionTransition& t) const {
   return std::max(kernels::max_abs_actions(this->w_, t.phi_t),
                   kernels::max_abs_actions(this->w_, t.phi_tp1));
+}
+
+template <typename Real>
+void QLearning<Real>::visit_state(StateVisitor& v) {
+  ControlLearner<Real>::visit_state(v);
 }
 
 HORDE_INSTANTIATE_ONE_STEP_CONTROL_LEARNER(QLearning);

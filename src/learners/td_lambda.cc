@@ -1,5 +1,6 @@
 #include "horde/learners/td_lambda.h"
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -35,6 +36,12 @@ void TDLambda<Real, Trace>::do_update(const Transition& t, std::span<const doubl
 template <typename Real, typename Trace>
 double TDLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
   return kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1);
+}
+
+template <typename Real, typename Trace>
+void TDLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(TDLambda);

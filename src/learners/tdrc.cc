@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 #include "learners/kernels_extra.h"
 
@@ -141,6 +142,17 @@ void TDRC<Real, Trace>::set_h(std::span<const double> in) {
   kernels::set_matrix(h_tilde_, in);
   h_scale_ = 1.0;
   std::fill(epoch_.begin(), epoch_.end(), epoch_now_);
+}
+
+template <typename Real, typename Trace>
+void TDRC<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
+  v.visit("h_tilde", h_tilde_.data());
+  v.visit("h_scale", h_scale_);
+  v.visit("h_epoch", std::span<std::uint32_t>(epoch_.data(), epoch_.size()));
+  v.visit("epoch_now", epoch_now_);
+  v.visit("last_epoch_scale", last_epoch_scale_);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(TDRC);

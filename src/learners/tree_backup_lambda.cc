@@ -1,5 +1,6 @@
 #include "horde/learners/tree_backup_lambda.h"
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -38,6 +39,13 @@ void TreeBackupLambda<Real, Trace>::do_update(const Transition& t, std::span<con
 template <typename Real, typename Trace>
 double TreeBackupLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
   return kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1);
+}
+
+template <typename Real, typename Trace>
+void TreeBackupLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
+  v.visit("pi_tm1", pi_tm1_);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(TreeBackupLambda);

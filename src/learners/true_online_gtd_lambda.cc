@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -110,6 +111,18 @@ void TrueOnlineGTDLambda<Real, Trace>::copy_h(std::span<double> out) const {
 template <typename Real, typename Trace>
 void TrueOnlineGTDLambda<Real, Trace>::set_h(std::span<const double> in) {
   kernels::set_matrix(h_, in);
+}
+
+template <typename Real, typename Trace>
+void TrueOnlineGTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("e_hat", e_hat_);
+  v.visit("e_grad", e_grad_);
+  v.visit("e_hat_h", e_hat_h_);
+  v.visit("e_is_zero", e_is_zero_);
+  v.visit("rho_tm1", rho_tm1_);
+  v.visit("h", h_.data());
+  v.visit("v_old", std::span<double>(v_old_));
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(TrueOnlineGTDLambda);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -69,6 +70,14 @@ void TrueOnlineTDLambda<Real, Trace>::do_update(const Transition& t,
 template <typename Real, typename Trace>
 double TrueOnlineTDLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
   return kernels::max_abs_touched(this->w_, e_hat_, t.x_t, t.x_tp1);
+}
+
+template <typename Real, typename Trace>
+void TrueOnlineTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("e_hat", e_hat_);
+  v.visit("e_is_zero", e_is_zero_);
+  v.visit("v_old", std::span<double>(v_old_));
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(TrueOnlineTDLambda);

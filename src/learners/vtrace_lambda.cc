@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "horde/learners/learner_state.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -41,6 +42,13 @@ void VTraceLambda<Real, Trace>::do_update(const Transition& t, std::span<const d
 template <typename Real, typename Trace>
 double VTraceLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
   return kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1);
+}
+
+template <typename Real, typename Trace>
+void VTraceLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  PredictionLearner<Real>::visit_state(v);
+  v.visit("z", z_);
+  v.visit("rho_tm1", rho_tm1_);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(VTraceLambda);

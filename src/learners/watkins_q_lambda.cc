@@ -2,6 +2,7 @@
 
 #include <cassert>
 
+#include "horde/learners/learner_state.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -44,6 +45,12 @@ void WatkinsQLambda<Real, Trace>::do_update(const ActionTransition& t, double cu
 template <typename Real, typename Trace>
 double WatkinsQLambda<Real, Trace>::max_abs_touched(const ActionTransition& t) const {
   return kernels::max_abs_touched_actions(this->w_, e_, t.phi_t, t.phi_tp1);
+}
+
+template <typename Real, typename Trace>
+void WatkinsQLambda<Real, Trace>::visit_state(StateVisitor& v) {
+  ControlLearner<Real>::visit_state(v);
+  v.visit("e", e_);
 }
 
 HORDE_INSTANTIATE_CONTROL_LEARNER(WatkinsQLambda);

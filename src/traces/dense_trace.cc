@@ -1,6 +1,7 @@
 #include "horde/traces/dense_trace.h"
 
 #include <algorithm>
+#include <cassert>
 
 namespace horde {
 
@@ -33,6 +34,12 @@ double DenseTrace::dot(SparseView x) const {
   double s = 0.0;
   for (std::size_t k = 0; k < x.size(); ++k) s += x.value(k) * z_[x.indices[k]];
   return s;
+}
+
+void DenseTrace::assign(std::span<const double> values) {
+  assert(values.size() == z_.size());
+  std::copy(values.begin(), values.end(), z_.begin());
+  zero_ = std::all_of(z_.begin(), z_.end(), [](double v) { return v == 0.0; });
 }
 
 std::size_t DenseTrace::size() const {

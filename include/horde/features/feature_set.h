@@ -92,6 +92,15 @@ class FeatureSet {
   // What went wrong, and was recovered, in every compute() so far.
   const FeatureDiagnostics& diagnostics() const { return diagnostics_; }
 
+  // Shows the set's state to v, which saves or loads it (learner_state.h):
+  // the IHT of each IHT-backed tile coder, as "c<component>/iht_keys",
+  // "c<component>/iht_lengths" and "c<component>/iht_overfull" (see
+  // TileCoder::visit_state), and the diagnostics counters as "diagnostics"
+  // (computes, degraded_computes, non_finite_inputs, merged_tiles,
+  // invalid_actions). Hashed coders, the bias and the last action have no
+  // state. Load into a set made from the same config.
+  void visit_state(StateVisitor& v);
+
  private:
   using Component = std::variant<TileCoder, BiasFeature, LastActionFeature>;
   FeatureSet() = default;

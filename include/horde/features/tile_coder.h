@@ -54,6 +54,8 @@
 
 namespace horde {
 
+class StateVisitor;  // horde/learners/learner_state.h
+
 // How the inputs of a TileCoder share tilings.
 enum class TilingLayout {
   kJoint,        // one set of tilings over all inputs together
@@ -117,6 +119,14 @@ class TileCoder {
   // checkpoint); nullptr for kHashed.
   const tiles3::IHT* iht() const { return iht_ ? &*iht_ : nullptr; }
   tiles3::IHT* mutable_iht() { return iht_ ? &*iht_ : nullptr; }
+
+  // Shows the coder's state to v, which saves or loads it (learner_state.h):
+  // for kIHT the IHT's tuples in index order, "iht_keys" (packed) and
+  // "iht_lengths", and "iht_overfull"; a loader rebuilds the IHT from them,
+  // so old and new readings get the indices they would have got in the coder
+  // saved. A kHashed coder has no state and visits nothing. A loader fails
+  // when a tuple does not have this coder's length (another config).
+  void visit_state(StateVisitor& v);
 
  private:
   explicit TileCoder(const TileCoderConfig& config);

@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "horde/features/sparse_vector.h"
+#include "horde/util/status.h"
 
 namespace horde::tiles3 {
 
@@ -90,6 +91,19 @@ class IHT {
   // The stored tuple with index i, for inspection and checkpoints.
   // REQUIRES: i < count().
   std::span<const std::int64_t> tuple(std::size_t i) const;
+
+  // Every stored tuple in index order, for checkpoints: keys gets them packed
+  // one after another, lengths the number of integers of each (count()
+  // entries). Both are overwritten.
+  void export_tuples(std::vector<std::int64_t>* keys, std::vector<std::int64_t>* lengths) const;
+  // Rebuilds the table from what export_tuples() gave and an overfull count:
+  // the tuples are stored again in order, so tuple i gets index i again, and
+  // every later look-up answers as it would have in the table exported. The
+  // size and the full callback stay. InvalidArgument, with the table left
+  // empty, when the lengths do not add up to keys.size(), a length is
+  // negative, there are more tuples than size(), or a tuple is listed twice.
+  Status restore(std::span<const std::int64_t> keys, std::span<const std::int64_t> lengths,
+                 std::uint64_t overfull_count);
 
  private:
   struct Slot {

@@ -54,6 +54,8 @@
 
 namespace horde {
 
+class StateVisitor;  // horde/learners/learner_state.h
+
 // How the returns of an off-policy demon are held against its prediction.
 enum class OffPolicyReturn {
   kOnPolicy,           // rho is ignored: the behaviour is the target
@@ -151,6 +153,22 @@ class OnlineReturns {
   std::string summary(std::size_t k) const;
   // Forgets the statistics, not the open returns.
   void reset_stats();
+  // Gives up every return still open, for every demon: each is counted in
+  // ReturnStats::dropped and the queues are emptied, so the next step() opens
+  // the first return of a fresh window. Call it where the stream breaks (an
+  // observation was skipped), so that no return is closed across the gap.
+  // t() goes on counting.
+  void abandon_open();
+
+  // Shows the whole state to v, which saves or loads it (learner_state.h):
+  // "t", "work", the rings "y", "a", "b", "w" (horizon x n_demons), per demon
+  // "oldest", "split", "a_back", "b_back", "w_back", and the statistics as
+  // "stats_means" (n_demons x 4 doubles: mean_return, mean_prediction,
+  // mean_error, mse) and "stats_counts" (n_demons x 5: count, excluded,
+  // clipped, dropped, nonfinite). Load into an OnlineReturns made with the
+  // same spec; the spec itself is not saved. Restored mid-stream, it closes
+  // the same returns with the same values and statistics as the one saved.
+  void visit_state(StateVisitor& v);
 
   // The number of steps taken so far (the t the next step() is about).
   std::uint64_t t() const { return t_; }

@@ -43,6 +43,8 @@ class ABTD final : public PredictionLearner<Real> {
   }
   std::string_view name() const override { return "abtd"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, nu_pi_tm1.
+  void visit_state(StateVisitor& v) override;
 
   const Trace& trace() const { return z_; }
   // psi = 2 zeta psi0 + max(0, 2 zeta - 1) (psi_max - 2 psi0).

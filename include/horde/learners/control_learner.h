@@ -63,6 +63,8 @@ struct ActionTransition {
   double lambda = 0.0;     // this step's trace-decay parameter
 };
 
+class StateVisitor;  // learner_state.h
+
 template <typename Real>
 class ControlLearner {
  public:
@@ -93,6 +95,13 @@ class ControlLearner {
   // every a, and of the trace. The caller passes the same transition; used to
   // detect divergence in O(active) time.
   virtual double max_abs_touched(const ActionTransition& t) const = 0;
+
+  // Shows every array of learning state to v, which saves or loads it
+  // (learner_state.h): w here ("w"), and in each learner its trace and h.
+  // Loading all of it into a learner made with the same spec and sizes makes
+  // its next updates bit-identical to the saved one's. Overrides call this
+  // first.
+  virtual void visit_state(StateVisitor& v);
 
   // Whether this learner has second weights h.
   virtual bool has_h() const { return false; }

@@ -39,6 +39,8 @@ class ETDLambda final : public PredictionLearner<Real> {
   }
   std::string_view name() const override { return "etd"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, F, rho_tm1.
+  void visit_state(StateVisitor& v) override;
 
   const Trace& trace() const { return z_; }
   // The follow-on trace F_t of the last update.

@@ -40,6 +40,8 @@ class ETDLambdaBeta final : public PredictionLearner<Real> {
   }
   std::string_view name() const override { return "etdb"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, F, rho_tm1.
+  void visit_state(StateVisitor& v) override;
 
   const Trace& trace() const { return z_; }
   // The follow-on trace F_t of the last update.

@@ -27,6 +27,8 @@ class ExpectedSarsa final : public ControlLearner<Real> {
   void reset_traces() override {}
   std::string_view name() const override { return "expected-sarsa"; }
   double max_abs_touched(const ActionTransition& t) const override;
+  // Only w: a one-step learner keeps nothing else between updates.
+  void visit_state(StateVisitor& v) override;
 
  private:
   void do_update(const ActionTransition& t, double cumulant, double terminal) override;

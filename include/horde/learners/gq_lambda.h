@@ -29,6 +29,8 @@ class GQLambda final : public ControlLearner<Real> {
   void reset_traces() override { e_.clear(); }
   std::string_view name() const override { return "gq"; }
   double max_abs_touched(const ActionTransition& t) const override;
+  // The base's w, then e, h.
+  void visit_state(StateVisitor& v) override;
   bool has_h() const override { return true; }
   void copy_h(std::span<double> out) const override;
   void set_h(std::span<const double> in) override;

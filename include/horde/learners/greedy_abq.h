@@ -35,6 +35,8 @@ class GreedyABQ final : public ControlLearner<Real> {
   void reset_traces() override { e_.clear(); }
   std::string_view name() const override { return "greedy-abq"; }
   double max_abs_touched(const ActionTransition& t) const override;
+  // The base's w, then e.
+  void visit_state(StateVisitor& v) override;
 
   // psi = 2 zeta psi0 + max(0, 2 zeta - 1) (psi_max - 2 psi0).
   double psi() const { return psi_; }

@@ -26,6 +26,8 @@ class GTDLambda final : public PredictionLearner<Real> {
   void reset_traces() override { z_.clear(); }
   std::string_view name() const override { return "gtd"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, h.
+  void visit_state(StateVisitor& v) override;
   bool has_h() const override { return true; }
   void copy_h(std::span<double> out) const override;
   void set_h(std::span<const double> in) override;

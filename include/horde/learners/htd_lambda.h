@@ -40,6 +40,8 @@ class HTDLambda final : public PredictionLearner<Real> {
   }
   std::string_view name() const override { return "htd"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, z_b, h.
+  void visit_state(StateVisitor& v) override;
   bool has_h() const override { return true; }
   void copy_h(std::span<double> out) const override;
   void set_h(std::span<const double> in) override;

@@ -24,6 +24,8 @@
 
 namespace horde {
 
+class StateVisitor;  // learner_state.h
+
 template <typename Real>
 class PredictionLearner {
  public:
@@ -57,6 +59,14 @@ class PredictionLearner {
   // update can have changed: those of x_t, x_tp1 and the traces. The caller
   // passes the same transition; used to detect divergence in O(active) time.
   virtual double max_abs_touched(const Transition& t) const = 0;
+
+  // Shows every array of learning state to v, which saves or loads it
+  // (learner_state.h): w here ("w"), and in each learner everything that one
+  // update leaves for the next (traces, h, follow-on traces, previous ratios,
+  // scale factors). Loading all of it into a learner made with the same spec
+  // and sizes makes its next updates bit-identical to the saved one's.
+  // Overrides call this first.
+  virtual void visit_state(StateVisitor& v);
 
   // Whether this learner has second weights h.
   virtual bool has_h() const { return false; }

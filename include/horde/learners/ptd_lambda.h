@@ -60,6 +60,10 @@ class PTDLambda final : public PredictionLearner<Real> {
   // Includes w and h over x_t, x_tp1 and z, and w over every entry that the
   // last update's (rho_t - 1) h_t term changed.
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, h_tilde, h_scale (s), h_support (the rows where
+  // h_tilde may be non-zero, in their order), h_term_max (what
+  // max_abs_touched reports for the last update) and renormalisations.
+  void visit_state(StateVisitor& v) override;
   bool has_h() const override { return true; }
   // Writes h = s * h_tilde.
   void copy_h(std::span<double> out) const override;

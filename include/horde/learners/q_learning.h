@@ -25,6 +25,8 @@ class QLearning final : public ControlLearner<Real> {
   void reset_traces() override {}
   std::string_view name() const override { return "q"; }
   double max_abs_touched(const ActionTransition& t) const override;
+  // Only w: a one-step learner keeps nothing else between updates.
+  void visit_state(StateVisitor& v) override;
 
  private:
   void do_update(const ActionTransition& t, double cumulant, double terminal) override;

@@ -27,6 +27,8 @@ class SarsaLambda final : public ControlLearner<Real> {
   void reset_traces() override { e_.clear(); }
   std::string_view name() const override { return "sarsa"; }
   double max_abs_touched(const ActionTransition& t) const override;
+  // The base's w, then e.
+  void visit_state(StateVisitor& v) override;
 
   const Trace& trace() const { return e_; }
 

@@ -25,6 +25,8 @@ class TDLambda final : public PredictionLearner<Real> {
   void reset_traces() override { z_.clear(); }
   std::string_view name() const override { return "td"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z.
+  void visit_state(StateVisitor& v) override;
 
   const Trace& trace() const { return z_; }
 

@@ -54,6 +54,9 @@ class TDRC final : public PredictionLearner<Real> {
   void reset_traces() override { z_.clear(); }
   std::string_view name() const override { return "tdrc"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, h_tilde, h_scale (s), h_epoch (each row's epoch),
+  // epoch_now and last_epoch_scale.
+  void visit_state(StateVisitor& v) override;
   bool has_h() const override { return true; }
   void copy_h(std::span<double> out) const override;
   void set_h(std::span<const double> in) override;

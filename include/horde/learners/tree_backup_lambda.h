@@ -42,6 +42,8 @@ class TreeBackupLambda final : public PredictionLearner<Real> {
   }
   std::string_view name() const override { return "tb"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, pi_tm1.
+  void visit_state(StateVisitor& v) override;
 
   const Trace& trace() const { return z_; }
 

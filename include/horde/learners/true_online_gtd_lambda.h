@@ -49,6 +49,8 @@ class TrueOnlineGTDLambda final : public PredictionLearner<Real> {
   void reset_traces() override;
   std::string_view name() const override { return "togtd"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then e_hat, e_grad, e_hat_h, e_is_zero, rho_tm1, h, v_old.
+  void visit_state(StateVisitor& v) override;
   bool has_h() const override { return true; }
   void copy_h(std::span<double> out) const override;
   void set_h(std::span<const double> in) override;

@@ -49,6 +49,8 @@ class TrueOnlineTDLambda final : public PredictionLearner<Real> {
   void reset_traces() override;
   std::string_view name() const override { return "totd"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then e_hat, e_is_zero, v_old.
+  void visit_state(StateVisitor& v) override;
 
   // The dutch trace without its step size: e_hat = e / alpha.
   const Trace& trace() const { return e_hat_; }

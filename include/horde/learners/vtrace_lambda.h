@@ -40,6 +40,8 @@ class VTraceLambda final : public PredictionLearner<Real> {
   }
   std::string_view name() const override { return "vtrace"; }
   double max_abs_touched(const Transition& t) const override;
+  // The base's w, then z, rho_tm1.
+  void visit_state(StateVisitor& v) override;
 
   const Trace& trace() const { return z_; }
 

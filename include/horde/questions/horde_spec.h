@@ -18,11 +18,13 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "horde/features/feature_set.h"
 #include "horde/horde/online_return.h"
 #include "horde/learners/registry.h"
+#include "horde/util/status.h"
 
 namespace horde {
 
@@ -39,7 +41,10 @@ struct SourceLocation {
 
 // A scalar written as text in the file: a number, a signal's or a demon's
 // name, or a muParser expression over them. `kind` says which, so the engine
-// reads constants and plain signals without running the parser.
+// reads constants and plain signals without running the parser. The loader
+// folds a formula that reads no variable ("1 - 1/8") into a kConstant (its
+// `text` stays as written). In a kFormula, a variable is a signal's or a
+// demon's name (the two never clash).
 struct Expression {
   enum class Kind {
     kConstant,  // `value`
@@ -70,11 +75,13 @@ enum class MissingPolicy {
 };
 
 // A named scalar computed once per step: a sensor read from the observation,
-// or a formula over earlier signals (in `signals` order).
+// or a formula over earlier signals (in `signals` order). `name` is a muParser
+// identifier ([A-Za-z_][A-Za-z0-9_]*), unique among signals and demons.
 struct SignalSpec {
   std::string name;
-  // Sensors: the observation channel it reads (a log column); empty for a
-  // derived signal.
+  // Sensors: the observation channel it reads (a log column; the file's
+  // default is the signal's name); empty for a derived signal. Channels are
+  // unique.
   std::string sensor = {};
   // Derived signals: the formula; only earlier signals appear in it.
   Expression formula = {};
@@ -90,6 +97,10 @@ struct SignalSpec {
 // (features/action_features.h); the components whose `shared` flag is set
 // (the previous action, a bias) follow the blocks, the same in every
 // phi(s, a). State-value demons see all components concatenated in order.
+// `shared` defaults to false for every component (the file's `shared` key):
+// the spinning demons' 6148 = 3 x 2048 + 3 + 1 features share the previous
+// action and the bias; the light seeker's 27 x (1024 + 1) stack the bias.
+// A last_action component has config num_actions = HordeSpec::actions.size().
 struct FeatureSetSpec {
   std::string name;
   FeatureSetConfig config;
@@ -97,7 +108,27 @@ struct FeatureSetSpec {
   SourceLocation where = {};
 };
 
-// A policy over HordeSpec::actions.
+// The sizes of a feature set as the engine lays it out.
+struct FeatureSetLayout {
+  std::size_t size = 0;                // x(s): every component, in order (state values)
+  std::size_t max_active = 0;
+  std::size_t stacked_size = 0;        // the components with shared = false
+  std::size_t stacked_max_active = 0;
+  std::size_t shared_size = 0;         // the components with shared = true
+  std::size_t shared_max_active = 0;
+  // The length of phi(s, a) (action values): a copy of the stacked
+  // components per action, then the shared ones.
+  std::size_t phi_size(std::size_t n_actions) const {
+    return n_actions * stacked_size + shared_size;
+  }
+};
+
+// Builds the set's components (FeatureSet::create) to measure them;
+// InvalidArgument if the config is invalid or `shared` has the wrong length.
+Result<FeatureSetLayout> feature_set_layout(const FeatureSetSpec& feature_set);
+
+// A policy over HordeSpec::actions. The file's `action = "x"` and
+// `uniform = true` are kFixed policies too.
 struct PolicySpec {
   enum class Kind {
     kFixed,          // `probabilities`
@@ -110,7 +141,9 @@ struct PolicySpec {
   Kind kind = Kind::kFixed;
   std::vector<double> probabilities = {};  // kFixed: (n_actions), sum 1
   std::vector<Expression> weights = {};    // kFormula: (n_actions), signals only
-  std::size_t demon = kNone;               // kGreedy, kEpsilonGreedy, kSoftmax
+  // kGreedy, kEpsilonGreedy, kSoftmax: a demon with values = kAction (a
+  // control demon or a gq prediction demon).
+  std::size_t demon = kNone;
   double epsilon = 0.0;
   double temperature = 1.0;
   SourceLocation where = {};
@@ -133,8 +166,10 @@ struct DemonSpec {
     kState,   // v(s) = w.x(s): a prediction learner (td, gtd, ...)
     kAction,  // q(s, a) = w.phi(s, a): a control learner (gq, greedy-gq, ...)
   };
-  std::string name;
+  std::string name;  // a muParser identifier, unique among signals and demons
   Kind kind = Kind::kPrediction;
+  // kControl: always kAction. kPrediction: kState needs a prediction learner;
+  // kAction needs "gq" (the only control learner that takes a given target).
   Values values = Values::kState;
   // The target policy (an index into HordeSpec::policies): required for
   // prediction demons; kNone for control demons. The behaviour policy itself
@@ -145,13 +180,18 @@ struct DemonSpec {
   Expression terminal = Expression::constant(0.0);  // z
   Expression gamma = Expression::constant(0.0);
   Expression lambda = Expression::constant(0.0);
+  // algorithm is the canonical name (LearnerInfo::name). kControl: a control
+  // learner other than "gq" (greedy-gq, q, watkins-q, greedy-abq,
+  // expected-sarsa). "sarsa" is never a horde demon's learner (it learns from
+  // A_{t+1}, unknown when the horde learns).
   LearnerSpec learner = {};
   // How the online check treats the returns of an off-policy demon.
   OffPolicyReturn returns = OffPolicyReturn::kMatchedOnly;
   double return_weight_cap = 1.0;  // kImportanceSampled
   // Whether `horde run --out` writes its predictions by default.
   bool output = true;
-  // The demons this one reads (expressions, policy): all earlier in
+  // The demons this one reads (expressions, and the demon its policy is
+  // greedy in), sorted, without repeats, never itself: all earlier in
   // HordeSpec::demon_order.
   std::vector<std::size_t> depends_on = {};
   SourceLocation where = {};
@@ -175,9 +215,14 @@ struct HordeSpec {
   std::vector<std::string> actions = {};
   std::vector<FeatureSetSpec> feature_sets = {};
   std::vector<PolicySpec> policies = {};
-  std::size_t behaviour = kNone;  // an index into policies
+  // An index into policies, or kNone when the file has no [behaviour]: the
+  // stream then says what was done (a log's action and b columns). It may be
+  // a greedy policy of a demon (the Horde handing control to a control demon).
+  std::size_t behaviour = kNone;
   std::vector<DemonSpec> demons = {};  // generators expanded, in file order
-  std::vector<std::size_t> demon_order = {};  // a topological order of demons
+  // A topological order of the demons' depends_on; file order where the
+  // dependencies allow (the smallest ready index first).
+  std::vector<std::size_t> demon_order = {};
   EngineSpec engine = {};
 
   // The index of the signal, policy, feature set or demon of this name, or
@@ -192,9 +237,17 @@ struct HordeSpec {
   std::vector<std::size_t> sensor_signals() const;
 };
 
+// For a spec built in code: fills every DemonSpec::depends_on from its
+// expressions and policy, and demon_order (as the loader does).
+// InvalidArgument names a self-dependency or a cycle.
+Status fill_dependencies(HordeSpec* spec);
+
 // Checks a spec built in code (the file loader already guarantees all of
-// this): indices in range, sizes consistent, demon_order a topological order,
-// each learner valid for its demon's kind. The message names the part.
+// this): names valid and unique, indices in range, sizes consistent, formulas
+// parse and read only what their Expression lists (signal formulas: earlier
+// signals; policy weights: signals), depends_on complete, demon_order a
+// topological order, each learner valid for its demon's kind. The message
+// names the part ("demon \"x\": ...").
 Status validate(const HordeSpec& spec);
 
 }  // namespace horde

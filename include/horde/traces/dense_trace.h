@@ -37,6 +37,11 @@ class DenseTrace {
   std::span<const double> values() const { return z_; }
   const TraceOptions& options() const { return options_; }
 
+  // Replaces the whole trace with `values` (for checkpoints and tests), and
+  // knows it to be zero again when every value is. REQUIRES: values.size() ==
+  // n_features().
+  void assign(std::span<const double> values);
+
  private:
   TraceOptions options_;
   std::vector<double> z_;  // (n_features)

@@ -65,6 +65,8 @@ class SparseTrace {
   const TraceOptions& options() const { return options_; }
   // How many entries the cap has dropped since construction.
   std::uint64_t evicted() const { return evicted_; }
+  // Sets the eviction counter (for checkpoints).
+  void set_evicted(std::uint64_t evicted) { evicted_ = evicted; }
 
   // Replaces the whole trace with the given entries (for checkpoints and
   // tests). REQUIRES: distinct indices < n_features.

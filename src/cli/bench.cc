@@ -1,0 +1,837 @@
+#include "cli/bench.h"
+
+#include <sys/resource.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "horde/features/feature_set.h"
+#include "horde/horde/horde.h"
+#include "horde/horde/workloads.h"
+#include "horde/learners/registry.h"
+
+namespace horde::cli {
+namespace {
+
+constexpr std::string_view kCommand = "bench";
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kMiB = 1024.0 * 1024.0;
+
+// The goals of issue 3.
+constexpr double kGoalStepsPerSecond = 10.0;
+constexpr double kGoalBandwidthFraction = 0.5;
+constexpr double kGoalSpeedup = 10.0;
+constexpr double kGoalConstantCost = 0.10;  // |late / early - 1|
+
+// Where the constant-cost check's late window starts by default. The issue
+// asks for steps 1,000,000-1,001,000; on the 2-core development machine that
+// is 30-60 minutes even with the demons / 50, so the default compares steps
+// 1,000-2,000 with 20,000-21,000 and --constant-cost-steps 1000000 (or
+// --full-length) runs the issue's length.
+constexpr std::size_t kDefaultLateStep = 20'000;
+
+struct BenchFlags {
+  std::string workload = "all";
+  std::int64_t steps = 0;  // 0: each workload's default
+  std::int64_t threads = 1;
+  std::uint64_t seed = 1;
+  bool quick = false;
+  bool full_length = false;
+  std::int64_t constant_steps = -1;  // -1: the default for the mode
+  std::string json;
+};
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+// Process CPU time in seconds (every thread).
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// ---- the machine -------------------------------------------------------------
+
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) {
+      const std::size_t colon = line.find(':');
+      if (colon != std::string::npos) {
+        const std::size_t b = line.find_first_not_of(" \t", colon + 1);
+        return b == std::string::npos ? "" : line.substr(b);
+      }
+    }
+  return "unknown";
+}
+
+// A "Key:   123 kB" line of a /proc file, in bytes; NaN when absent.
+double proc_kb(const char* path, std::string_view key) {
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind(key, 0) == 0 && line.size() > key.size() && line[key.size()] == ':')
+      return 1024.0 * std::strtod(line.c_str() + key.size() + 1, nullptr);
+  return kNaN;
+}
+
+// Resident memory: the peak (getrusage ru_maxrss) and the current
+// (/proc/self/status VmRSS), in MiB.
+struct Resident {
+  double peak_mib = kNaN;
+  double current_mib = kNaN;
+};
+
+Resident resident() {
+  Resident r;
+  rusage u{};
+  if (getrusage(RUSAGE_SELF, &u) == 0) r.peak_mib = static_cast<double>(u.ru_maxrss) / 1024.0;
+  r.current_mib = proc_kb("/proc/self/status", "VmRSS") / kMiB;
+  return r;
+}
+
+// Resets the kernel's peak-RSS mark (ru_maxrss and VmHWM) to the current RSS,
+// so each measurement's peak is its own; false where the kernel refuses.
+bool reset_peak_resident() {
+  std::ofstream out("/proc/self/clear_refs");
+  if (!out) return false;
+  out << "5";
+  out.close();
+  return static_cast<bool>(out);
+}
+
+nlohmann::ordered_json to_json(const Resident& r) {
+  return {{"peak_ru_maxrss_mib", r.peak_mib}, {"vmrss_mib", r.current_mib}};
+}
+
+// Memory bandwidth: a memcpy of `bytes` repeated, bytes read + written per
+// second (the best repetition), on one thread and split over all hardware
+// threads.
+struct Bandwidth {
+  std::size_t bytes = 0;
+  int repetitions = 0;
+  std::size_t threads = 1;     // of the second figure
+  double one_thread = 0.0;     // bytes/s
+  double all_threads = 0.0;    // bytes/s
+  double bound() const { return std::max(one_thread, all_threads); }
+};
+
+Bandwidth measure_bandwidth(std::size_t bytes, int repetitions) {
+  Bandwidth b;
+  b.bytes = bytes;
+  b.repetitions = repetitions;
+  b.threads = std::max(1u, std::thread::hardware_concurrency());
+  std::unique_ptr<char[]> src(new char[bytes]), dst(new char[bytes]);
+  std::memset(src.get(), 1, bytes);  // fault every page in before timing
+  std::memset(dst.get(), 0, bytes);
+  auto copy = [&](std::size_t threads) {
+    double best = 0.0;
+    for (int r = 0; r < repetitions; ++r) {
+      const Clock::time_point t0 = Clock::now();
+      if (threads == 1) {
+        std::memcpy(dst.get(), src.get(), bytes);
+      } else {
+        std::vector<std::thread> pool;
+        const std::size_t slice = bytes / threads;
+        for (std::size_t k = 0; k < threads; ++k) {
+          const std::size_t begin = k * slice, n = k + 1 == threads ? bytes - begin : slice;
+          pool.emplace_back([&, begin, n] { std::memcpy(dst.get() + begin, src.get() + begin, n); });
+        }
+        for (std::thread& t : pool) t.join();
+      }
+      const double s = seconds(Clock::now() - t0);
+      best = std::max(best, 2.0 * static_cast<double>(bytes) / s);
+      src[static_cast<std::size_t>(r) % bytes] = static_cast<char>(r);  // a new copy each time
+    }
+    return best;
+  };
+  b.one_thread = copy(1);
+  b.all_threads = b.threads > 1 ? copy(b.threads) : b.one_thread;
+  if (static_cast<volatile char*>(dst.get())[bytes / 2] != 1) b.all_threads = b.one_thread;
+  return b;
+}
+
+// ---- the workloads -----------------------------------------------------------
+
+struct Workload {
+  std::string name;
+  std::function<HordeSpec(std::size_t divisor)> build;  // demons / divisor
+  std::size_t warmup = 0;  // steps before anything is timed
+  std::size_t steps = 0;   // timed steps of the engine
+};
+
+std::vector<Workload> workloads(const std::string& which) {
+  std::vector<Workload> out;
+  if (which == "nexting" || which == "all")
+    // The robot turns once in about 60 steps, so after 100 the traces of
+    // every timescale hold about every feature they will ever hold.
+    out.push_back({.name = "nexting",
+                   .build =
+                       [](std::size_t d) {
+                         return nexting_spec({.cumulants = std::max<std::size_t>(1, 1000 / d)});
+                       },
+                   .warmup = 100,
+                   .steps = 100});
+  if (which == "scaling" || which == "all")
+    // rho is 0 on 4 steps in 5, so the traces are short from the first step.
+    out.push_back({.name = "scaling",
+                   .build =
+                       [](std::size_t d) {
+                         return scaling_spec({.demons = std::max<std::size_t>(1, 8000 / d),
+                                              .policies = std::max<std::size_t>(1, 300 / d)});
+                       },
+                   .warmup = 30,
+                   .steps = 100});
+  return out;
+}
+
+// What a spec is, in the counts the issue states.
+struct Shape {
+  std::size_t demons = 0;
+  std::size_t features = 0;
+  std::size_t max_active = 0;
+  std::size_t policies = 0;  // distinct target policies
+  bool on_policy = false;    // the one target policy is the behaviour
+  std::string learners;      // e.g. "td"
+  double state_bytes = 0.0;  // weights (w, h) in float, for a memory check
+};
+
+Shape shape_of(const HordeSpec& spec) {
+  Shape s;
+  s.demons = spec.demons.size();
+  std::vector<bool> target(spec.policies.size(), false);
+  for (const DemonSpec& d : spec.demons)
+    if (d.policy < target.size()) target[d.policy] = true;
+  s.policies = static_cast<std::size_t>(std::count(target.begin(), target.end(), true));
+  s.on_policy = spec.behaviour < target.size() && target[spec.behaviour] && s.policies == 1;
+  std::vector<std::size_t> n(spec.feature_sets.size(), 0);
+  for (std::size_t f = 0; f < spec.feature_sets.size(); ++f) {
+    Result<FeatureSet> fs = FeatureSet::create(spec.feature_sets[f].config);
+    if (!fs.ok()) continue;
+    n[f] = fs.value().size();
+    if (f == 0) {
+      s.features = fs.value().size();
+      s.max_active = fs.value().max_active();
+    }
+  }
+  for (const DemonSpec& d : spec.demons) {
+    if (s.learners.find(d.learner.algorithm) == std::string::npos)
+      s.learners += (s.learners.empty() ? "" : ",") + d.learner.algorithm;
+    const LearnerInfo* info = find_learner(d.learner.algorithm);
+    const double vectors = info != nullptr && info->has_h ? 2.0 : 1.0;
+    s.state_bytes += vectors * sizeof(float) * static_cast<double>(n[d.feature_set]);
+  }
+  return s;
+}
+
+// What one design did over its timed steps.
+struct Throughput {
+  bool measured = false;
+  std::string skipped;     // why not, when !measured
+  double create_s = kNaN;  // building it: allocation and zeroing included
+  std::size_t steps = 0;
+  double step_s = kNaN;    // mean wall time per step (the stream excluded)
+  double steps_per_s() const { return 1.0 / step_s; }
+  double cpu_step_s = kNaN;  // process CPU per step over the timed steps
+  double bytes_per_step = kNaN;  // engine only: mean bytes_touched_per_step()
+  double memory_bytes = kNaN;    // what the design says it holds
+  std::size_t units = 0;         // engine only
+  Resident rss;                  // after the timed steps
+  std::vector<double> values;    // every demon's value after `snapshot` steps
+};
+
+nlohmann::ordered_json to_json(const Throughput& t) {
+  nlohmann::ordered_json j;
+  j["measured"] = t.measured;
+  if (!t.measured) {
+    j["skipped"] = t.skipped;
+    return j;
+  }
+  j["create_s"] = t.create_s;
+  j["timed_steps"] = t.steps;
+  j["ms_per_step"] = 1e3 * t.step_s;
+  j["steps_per_s"] = t.steps_per_s();
+  j["cpu_ms_per_step"] = 1e3 * t.cpu_step_s;
+  if (!std::isnan(t.bytes_per_step)) j["bytes_touched_per_step"] = t.bytes_per_step;
+  j["memory_bytes"] = t.memory_bytes;
+  if (t.units != 0) j["units"] = t.units;
+  j["resident"] = to_json(t.rss);
+  return j;
+}
+
+// Feeds `learners` (the engine or the per-demon objects) `warmup + steps`
+// steps of the stream, timing the last `steps`: observe(S_t), the behaviour
+// at S_t and act(A_t). The stream's own work is not timed. `per_step` runs
+// after every timed step, outside the timing.
+template <typename Observe, typename Behaviour, typename Act, typename After>
+void drive(SyntheticStream& stream, std::span<double> probs, std::size_t warmup, std::size_t steps,
+           Throughput* out, Observe&& observe, Behaviour&& behaviour, Act&& act, After&& after) {
+  Clock::duration timed{};
+  double cpu0 = 0.0;
+  for (std::size_t t = 1; t <= warmup + steps; ++t) {
+    if (t == warmup + 1) cpu0 = cpu_seconds();
+    const Clock::time_point t0 = Clock::now();
+    observe(stream.sensors());
+    behaviour(probs);
+    const Clock::time_point t1 = Clock::now();
+    const std::size_t a = stream.act(probs);
+    const Clock::time_point t2 = Clock::now();
+    act(a, probs[a]);
+    const Clock::time_point t3 = Clock::now();
+    if (t > warmup) timed += (t1 - t0) + (t3 - t2);
+    after(t);
+  }
+  out->steps = steps;
+  out->step_s = seconds(timed) / static_cast<double>(steps);
+  out->cpu_step_s = (cpu_seconds() - cpu0) / static_cast<double>(steps);
+}
+
+Result<Throughput> run_engine(const HordeSpec& spec, std::size_t threads, std::uint64_t seed,
+                              std::size_t warmup, std::size_t steps, std::size_t snapshot) {
+  Throughput r;
+  const Clock::time_point t0 = Clock::now();
+  Result<std::unique_ptr<Horde>> made = Horde::create(spec, {.threads = threads});
+  if (!made.ok()) return made.status();
+  Horde& engine = *made.value();
+  r.create_s = seconds(Clock::now() - t0);
+  r.units = engine.units().size();
+  r.memory_bytes = static_cast<double>(engine.memory_bytes());
+  SyntheticStream stream(spec, seed);
+  std::vector<double> probs(spec.actions.size());
+  double bytes = 0.0;
+  drive(
+      stream, probs, warmup, steps, &r, [&](std::span<const double> s) { engine.observe(s); },
+      [&](std::span<double> p) { engine.behaviour(p); },
+      [&](std::size_t a, double b) { engine.act(a, b); },
+      [&](std::size_t t) {
+        if (t > warmup) bytes += engine.bytes_touched_per_step();
+        if (t == snapshot) r.values.assign(engine.values().begin(), engine.values().end());
+      });
+  r.bytes_per_step = bytes / static_cast<double>(steps);
+  r.rss = resident();
+  r.measured = true;
+  return r;
+}
+
+Result<Throughput> run_per_demon(const HordeSpec& spec, std::uint64_t seed, std::size_t warmup,
+                                 std::size_t steps) {
+  Throughput r;
+  const Clock::time_point t0 = Clock::now();
+  Result<std::unique_ptr<PerDemonLearners>> made = PerDemonLearners::create(spec);
+  if (!made.ok()) return made.status();
+  PerDemonLearners& learners = *made.value();
+  r.create_s = seconds(Clock::now() - t0);
+  r.memory_bytes = static_cast<double>(learners.memory_bytes());
+  SyntheticStream stream(spec, seed);
+  const std::vector<double>& fixed = spec.policies[spec.behaviour].probabilities;
+  std::vector<double> probs(spec.actions.size());
+  drive(
+      stream, probs, warmup, steps, &r, [&](std::span<const double> s) { learners.observe(s); },
+      [&](std::span<double> p) { std::copy(fixed.begin(), fixed.end(), p.begin()); },
+      [&](std::size_t a, double b) { learners.act(a, b); }, [](std::size_t) {});
+  r.values.assign(learners.values().begin(), learners.values().end());
+  r.rss = resident();
+  r.measured = true;
+  return r;
+}
+
+// The constant-cost check: per-step time over two windows of one run.
+struct Window {
+  std::size_t first = 0;  // steps first+1 .. first+length
+  std::size_t length = 0;
+  double mean_s = kNaN;
+  double median_s = kNaN;
+  double cpu_s = kNaN;  // process CPU per step, the stream included
+  Resident rss;         // at the window's last step
+};
+
+struct ConstantCost {
+  std::size_t divisor = 1;
+  std::size_t demons = 0;
+  std::size_t units = 0;
+  bool peak_reset = false;  // whether ru_maxrss was reset before this run
+  double run_s = kNaN;
+  Window early, late;
+  double ratio() const { return late.mean_s / early.mean_s; }
+};
+
+nlohmann::ordered_json to_json(const Window& w) {
+  return {{"steps", fmt::format("{}-{}", w.first, w.first + w.length)},
+          {"mean_ms_per_step", 1e3 * w.mean_s},
+          {"median_ms_per_step", 1e3 * w.median_s},
+          {"cpu_ms_per_step", 1e3 * w.cpu_s},
+          {"resident", to_json(w.rss)}};
+}
+
+Result<ConstantCost> run_constant_cost(const HordeSpec& spec, std::size_t threads,
+                                       std::uint64_t seed, std::size_t early_first,
+                                       std::size_t late_first, std::size_t length) {
+  ConstantCost c;
+  c.demons = spec.demons.size();
+  c.peak_reset = reset_peak_resident();
+  const Clock::time_point start = Clock::now();
+  Result<std::unique_ptr<Horde>> made = Horde::create(spec, {.threads = threads});
+  if (!made.ok()) return made.status();
+  Horde& engine = *made.value();
+  c.units = engine.units().size();
+  SyntheticStream stream(spec, seed);
+  std::vector<double> probs(spec.actions.size());
+  std::vector<double> durations(length);
+  c.early.first = early_first;
+  c.late.first = late_first;
+  c.early.length = c.late.length = length;
+  double cpu0 = 0.0;
+  for (std::size_t t = 1; t <= late_first + length; ++t) {
+    Window* w = t > early_first && t <= early_first + length ? &c.early
+                : t > late_first                             ? &c.late
+                                                             : nullptr;
+    if (w != nullptr && t == w->first + 1) cpu0 = cpu_seconds();
+    const Clock::time_point t0 = Clock::now();
+    engine.observe(stream.sensors());
+    engine.behaviour(probs);
+    const Clock::time_point t1 = Clock::now();
+    const std::size_t a = stream.act(probs);
+    const Clock::time_point t2 = Clock::now();
+    engine.act(a, probs[a]);
+    const Clock::time_point t3 = Clock::now();
+    if (w == nullptr) continue;
+    durations[t - w->first - 1] = seconds((t1 - t0) + (t3 - t2));
+    if (t == w->first + length) {
+      w->cpu_s = (cpu_seconds() - cpu0) / static_cast<double>(length);
+      double sum = 0.0;
+      for (double d : durations) sum += d;
+      w->mean_s = sum / static_cast<double>(length);
+      std::nth_element(durations.begin(), durations.begin() + length / 2, durations.end());
+      w->median_s = durations[length / 2];
+      w->rss = resident();
+    }
+  }
+  c.run_s = seconds(Clock::now() - start);
+  return c;
+}
+
+// ---- output ------------------------------------------------------------------
+
+// 1234567 -> "1,234,567".
+std::string grouped(std::uint64_t v) {
+  const std::string digits = std::to_string(v);
+  std::string out;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out.push_back(',');
+    out.push_back(digits[i]);
+  }
+  return out;
+}
+
+struct Goal {
+  std::string what;
+  std::string workload;
+  std::string measured;
+  std::string goal;
+  bool measurable = true;
+  bool met = false;
+};
+
+std::string verdict(const Goal& g) {
+  if (!g.measurable) return "not measured";
+  return g.met ? "met" : "NOT met";
+}
+
+struct WorkloadResult {
+  std::string name;
+  Shape full;  // the throughput size
+  std::size_t divisor = 1;
+  std::size_t warmup = 0;
+  Throughput engine, per_demon;
+  double max_value_diff = kNaN;  // engine vs per-demon, same steps
+  double max_abs_value = kNaN;
+  bool has_constant = false;
+  ConstantCost constant;
+  Shape constant_shape;
+};
+
+int run_bench(const BenchFlags& f) {
+  auto usage = [](const std::string& m) {
+    print_error(kCommand, m);
+    return kExitUsage;
+  };
+  if (f.threads < 1 || f.threads > 1024)
+    return usage(
+        fmt::format("--threads = {} is out of range: expected an integer in [1, 1024]", f.threads));
+  if (f.steps < 0 || f.steps > 100'000'000)
+    return usage(fmt::format(
+        "--steps = {} is out of range: expected an integer in [1, 100000000]", f.steps));
+  if (f.quick && f.full_length)
+    return usage("--quick and --full-length cannot be combined");
+  const std::size_t min_late = f.quick ? 200 : 2000;
+  if (f.constant_steps >= 0 && f.constant_steps != 0 &&
+      (f.constant_steps < static_cast<std::int64_t>(min_late) || f.constant_steps > 1'000'000'000))
+    return usage(fmt::format(
+        "--constant-cost-steps = {} is out of range: expected 0 (no check) or an integer in "
+        "[{}, 1000000000]",
+        f.constant_steps, min_late));
+  std::unique_ptr<std::ofstream> json_out;
+  if (!f.json.empty()) {
+    json_out = std::make_unique<std::ofstream>(f.json);
+    if (!*json_out) return usage(fmt::format("--json: cannot open '{}' for writing", f.json));
+  }
+  const auto threads = static_cast<std::size_t>(f.threads);
+  const bool progress = isatty(STDERR_FILENO) != 0;
+  auto note = [&](const std::string& m) {
+    if (progress) std::cerr << "horde bench: " << m << "\n";
+  };
+  auto internal = [](const Status& s) {
+    print_error(kCommand, s.message());
+    return kExitInternal;
+  };
+
+  // Sizes. --quick divides every demon count by 50 and shortens everything;
+  // the default measures throughput at full size and the constant cost at
+  // 1/50 over 1,001,000 steps; --full-length runs that at full size too.
+  const std::size_t throughput_divisor = f.quick ? 50 : 1;
+  const std::size_t constant_divisor = f.full_length ? 1 : 50;
+  const std::size_t early_first = f.quick ? 100 : 1000;
+  const std::size_t window = f.quick ? 100 : 1000;
+  const std::size_t late_first =
+      f.constant_steps >= 0 ? static_cast<std::size_t>(f.constant_steps)
+      : f.quick             ? 500
+      : f.full_length       ? 1'000'000
+                            : kDefaultLateStep;
+  const bool constant_check = late_first > 0;
+  const std::size_t bandwidth_bytes = f.quick ? (std::size_t{64} << 20) : (std::size_t{512} << 20);
+  const int bandwidth_reps = f.quick ? 3 : 5;
+
+  const std::string cpu = cpu_model();
+  const long nproc = sysconf(_SC_NPROCESSORS_ONLN);
+  std::cout << fmt::format("horde bench{}: engine threads {}, seed {}\n",
+                           f.quick ? " --quick (SCALED DOWN: demons / 50, short runs)" : "",
+                           threads, f.seed);
+  std::cout << fmt::format("machine: {} CPUs, {}\n", nproc, cpu);
+
+  std::vector<WorkloadResult> results;
+  for (const Workload& w : workloads(f.workload)) {
+    WorkloadResult r;
+    r.name = w.name;
+    r.divisor = throughput_divisor;
+    r.warmup = f.quick ? 20 : w.warmup;
+    results.push_back(std::move(r));
+  }
+
+  // 1. Constant cost, first: the process is still small, so the resident
+  // memory measured is this run's own.
+  for (std::size_t i = 0; constant_check && i < results.size(); ++i) {
+    WorkloadResult& r = results[i];
+    const HordeSpec spec = workloads(r.name).front().build(constant_divisor);
+    r.constant_shape = shape_of(spec);
+    note(fmt::format("{}: constant-cost check, {} demons, {} steps", r.name, spec.demons.size(),
+                     grouped(late_first + window)));
+    Result<ConstantCost> c =
+        run_constant_cost(spec, threads, f.seed, early_first, late_first, window);
+    if (!c.ok()) return internal(c.status());
+    r.constant = c.value();
+    r.constant.divisor = constant_divisor;
+    r.has_constant = true;
+  }
+
+  // 2. This machine's memory bandwidth.
+  note(fmt::format("memory bandwidth: memcpy of {} MiB x {}", bandwidth_bytes >> 20,
+                   bandwidth_reps));
+  const Bandwidth bw = measure_bandwidth(bandwidth_bytes, bandwidth_reps);
+
+  // 3. Throughput: the engine, then one object per demon, on the same stream.
+  const double available = proc_kb("/proc/meminfo", "MemAvailable");
+  for (WorkloadResult& r : results) {
+    const Workload w = workloads(r.name).front();
+    const HordeSpec spec = w.build(r.divisor);
+    r.full = shape_of(spec);
+    const std::size_t steps =
+        f.steps > 0 ? static_cast<std::size_t>(f.steps) : (f.quick ? 20 : w.steps);
+    const std::size_t per_demon_steps = std::max<std::size_t>(2, steps / 5);
+    // Refuse what cannot fit: the weights, and for the per-demon objects a
+    // slot table per trace as well (plus a margin for the rest).
+    const double engine_need = 1.2 * r.full.state_bytes;
+    const double per_demon_need =
+        1.2 * (r.full.state_bytes + 4.0 * static_cast<double>(r.full.features * r.full.demons));
+    if (!(engine_need < available)) {
+      r.engine.skipped = fmt::format("needs about {:.1f} GiB, {:.1f} GiB available",
+                                     engine_need / (kMiB * 1024), available / (kMiB * 1024));
+    } else {
+      note(fmt::format("{}: engine, {} demons, {} + {} steps", r.name, spec.demons.size(),
+                       r.warmup, steps));
+      Result<Throughput> e =
+          run_engine(spec, threads, f.seed, r.warmup, steps, r.warmup + per_demon_steps);
+      if (!e.ok()) return internal(e.status());
+      r.engine = std::move(e).value();
+    }
+    const double available_now = proc_kb("/proc/meminfo", "MemAvailable");
+    if (!(per_demon_need < available_now)) {
+      r.per_demon.skipped = fmt::format("needs about {:.1f} GiB, {:.1f} GiB available",
+                                        per_demon_need / (kMiB * 1024),
+                                        available_now / (kMiB * 1024));
+    } else {
+      note(fmt::format("{}: one learner object per demon, {} + {} steps", r.name, r.warmup,
+                       per_demon_steps));
+      Result<Throughput> p = run_per_demon(spec, f.seed, r.warmup, per_demon_steps);
+      if (!p.ok()) return internal(p.status());
+      r.per_demon = std::move(p).value();
+    }
+    if (r.engine.measured && r.per_demon.measured &&
+        r.engine.values.size() == r.per_demon.values.size()) {
+      r.max_value_diff = 0.0;
+      r.max_abs_value = 0.0;
+      for (std::size_t k = 0; k < r.engine.values.size(); ++k) {
+        r.max_value_diff =
+            std::max(r.max_value_diff, std::fabs(r.engine.values[k] - r.per_demon.values[k]));
+        r.max_abs_value = std::max(r.max_abs_value, std::fabs(r.per_demon.values[k]));
+      }
+    }
+  }
+
+  // ---- the report ----
+  std::cout << fmt::format(
+      "memory bandwidth (memcpy of {} MiB, best of {}, bytes read + written): {:.2f} GB/s on 1 "
+      "thread, {:.2f} GB/s on {} threads; bound used: {:.2f} GB/s\n",
+      bw.bytes >> 20, bw.repetitions, bw.one_thread / 1e9, bw.all_threads / 1e9, bw.threads,
+      bw.bound() / 1e9);
+
+  std::vector<Goal> goals;
+  for (const WorkloadResult& r : results) {
+    const Shape& s = r.full;
+    std::cout << fmt::format(
+        "\n== {}{}: {} {} demons, {}, {} features, {} active ==\n", r.name,
+        r.divisor > 1 ? fmt::format(" (demons / {})", r.divisor) : "", grouped(s.demons),
+        s.learners,
+        s.on_policy ? std::string("on-policy") : fmt::format("{} target policies", s.policies),
+        grouped(s.features), s.max_active);
+    std::cout << fmt::format("{:<34}{:>18}{:>22}\n", "", "engine",
+                             "one object per demon");
+    auto cell = [](const Throughput& t, const std::string& v) {
+      return t.measured ? v : std::string("-");
+    };
+    auto row = [&](const std::string& label, const std::string& a, const std::string& b) {
+      std::cout << fmt::format("  {:<32}{:>18}{:>22}\n", label, a, b);
+    };
+    const Throughput& e = r.engine;
+    const Throughput& p = r.per_demon;
+    if (!e.measured) std::cout << "  engine not measured: " << e.skipped << "\n";
+    if (!p.measured) std::cout << "  one object per demon not measured: " << p.skipped << "\n";
+    row("units (one trace each)", cell(e, grouped(e.units)), cell(p, grouped(s.demons)));
+    row("create (allocate, zero)", cell(e, fmt::format("{:.2f} s", e.create_s)),
+        cell(p, fmt::format("{:.2f} s", p.create_s)));
+    row("learning state", cell(e, fmt::format("{:.1f} MiB", e.memory_bytes / kMiB)),
+        cell(p, fmt::format("{:.1f} MiB", p.memory_bytes / kMiB)));
+    row("resident after (VmRSS)", cell(e, fmt::format("{:.1f} MiB", e.rss.current_mib)),
+        cell(p, fmt::format("{:.1f} MiB", p.rss.current_mib)));
+    row("warm-up, then timed steps",
+        cell(e, fmt::format("{} + {}", r.warmup, e.steps)),
+        cell(p, fmt::format("{} + {}", r.warmup, p.steps)));
+    row("time per step", cell(e, fmt::format("{:.3f} ms", 1e3 * e.step_s)),
+        cell(p, fmt::format("{:.3f} ms", 1e3 * p.step_s)));
+    row("process CPU per step", cell(e, fmt::format("{:.3f} ms", 1e3 * e.cpu_step_s)),
+        cell(p, fmt::format("{:.3f} ms", 1e3 * p.cpu_step_s)));
+    row("steps per second", cell(e, fmt::format("{:.1f}", e.steps_per_s())),
+        cell(p, fmt::format("{:.2f}", p.steps_per_s())));
+    if (e.measured) {
+      row("bytes touched per step", fmt::format("{:.1f} MB", e.bytes_per_step / 1e6), "");
+      row("achieved (bytes / step time)",
+          fmt::format("{:.2f} GB/s", e.bytes_per_step / e.step_s / 1e9), "");
+    }
+    if (!std::isnan(r.max_value_diff))
+      std::cout << fmt::format(
+          "  the two agree: after {} steps, max |engine - per-demon| value = {:.3g} (largest "
+          "|value| {:.3g})\n",
+          r.warmup + p.steps, r.max_value_diff, r.max_abs_value);
+
+    const std::string scaled = r.divisor > 1 ? " (scaled down)" : "";
+    Goal g1{.what = "steps per second" + scaled,
+            .workload = r.name,
+            .measured = e.measured ? fmt::format("{:.1f}", e.steps_per_s()) : "-",
+            .goal = fmt::format(">= {:.0f}", kGoalStepsPerSecond),
+            .measurable = e.measured,
+            .met = e.measured && e.steps_per_s() >= kGoalStepsPerSecond};
+    const double fraction = e.bytes_per_step / e.step_s / bw.bound();
+    Goal g2{.what = "fraction of memory bandwidth" + scaled,
+            .workload = r.name,
+            .measured = e.measured ? fmt::format("{:.2f}", fraction) : "-",
+            .goal = fmt::format(">= {:.1f}", kGoalBandwidthFraction),
+            .measurable = e.measured,
+            .met = e.measured && fraction >= kGoalBandwidthFraction};
+    const double speedup = p.step_s / e.step_s;
+    Goal g3{.what = "speedup over one object per demon" + scaled,
+            .workload = r.name,
+            .measured = e.measured && p.measured ? fmt::format("{:.1f}x", speedup) : "-",
+            .goal = fmt::format(">= {:.0f}x", kGoalSpeedup),
+            .measurable = e.measured && p.measured,
+            .met = e.measured && p.measured && speedup >= kGoalSpeedup};
+    goals.push_back(g1);
+    goals.push_back(g2);
+    goals.push_back(g3);
+
+    if (r.has_constant) {
+      const ConstantCost& c = r.constant;
+      std::cout << fmt::format(
+          "  constant cost{}: {} demons ({}), {} units, one run of {} steps in {:.0f} s\n",
+          c.divisor > 1 ? fmt::format(" (SCALED DOWN: demons / {}; --full-length for full size)",
+                                      c.divisor)
+                        : " (full size)",
+          grouped(c.demons), r.constant_shape.learners, c.units,
+          grouped(c.late.first + c.late.length), c.run_s);
+      std::cout << fmt::format("  {:<32}{:>12}{:>12}{:>12}{:>14}{:>14}\n", "steps", "mean",
+                               "median", "CPU", "ru_maxrss", "VmRSS");
+      for (const Window* win : {&c.early, &c.late})
+        std::cout << fmt::format(
+            "  {:<32}{:>9.3f} ms{:>9.3f} ms{:>9.3f} ms{:>10.1f} MiB{:>10.1f} MiB\n",
+            fmt::format("{}-{}", grouped(win->first), grouped(win->first + win->length)),
+            1e3 * win->mean_s, 1e3 * win->median_s, 1e3 * win->cpu_s, win->rss.peak_mib,
+            win->rss.current_mib);
+      if (c.late.first != 1'000'000)
+        std::cout << "  (the issue's late window is steps 1,000,000-1,001,000: "
+                     "--constant-cost-steps 1000000)\n";
+      if (!c.peak_reset)
+        std::cout << "  (the peak could not be reset: ru_maxrss includes earlier runs)\n";
+      const double ratio = c.ratio();
+      goals.push_back(Goal{
+          .what = fmt::format("time per step, steps {}-{} / {}-{}{}", grouped(c.late.first),
+                              grouped(c.late.first + c.late.length), grouped(c.early.first),
+                              grouped(c.early.first + c.early.length),
+                              c.divisor > 1 ? fmt::format(" (demons / {})", c.divisor) : ""),
+          .workload = r.name,
+          .measured = fmt::format("{:.3f}", ratio),
+          .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
+          .met = std::fabs(ratio - 1.0) <= kGoalConstantCost});
+      goals.push_back(Goal{
+          .what = "peak resident memory, same two steps (info)",
+          .workload = r.name,
+          .measured = fmt::format("{:.1f} -> {:.1f} MiB", c.early.rss.peak_mib,
+                                  c.late.rss.peak_mib),
+          .goal = "no growth",
+          .met = c.late.rss.peak_mib <= c.early.rss.peak_mib * 1.01 + 1.0});
+    }
+  }
+
+  std::cout << "\n== goals ==\n";
+  std::cout << fmt::format("  {:<62}{:<10}{:>22}{:>12}  {}\n", "goal", "workload", "measured",
+                           "goal", "result");
+  for (const Goal& g : goals)
+    std::cout << fmt::format("  {:<62}{:<10}{:>22}{:>12}  {}\n", g.what, g.workload, g.measured,
+                             g.goal, verdict(g));
+  if (f.quick)
+    std::cout << "(--quick: every workload scaled down and run briefly; these are not the "
+                 "issue's figures)\n";
+  std::cout.flush();
+
+  if (json_out) {
+    nlohmann::ordered_json j;
+    j["quick"] = f.quick;
+    j["full_length"] = f.full_length;
+    j["threads"] = threads;
+    j["seed"] = f.seed;
+    j["machine"] = {{"nproc", nproc}, {"cpu", cpu}};
+    j["bandwidth"] = {{"bytes", bw.bytes},
+                      {"repetitions", bw.repetitions},
+                      {"one_thread_gb_s", bw.one_thread / 1e9},
+                      {"all_threads_gb_s", bw.all_threads / 1e9},
+                      {"threads", bw.threads},
+                      {"bound_gb_s", bw.bound() / 1e9}};
+    for (const WorkloadResult& r : results) {
+      nlohmann::ordered_json w;
+      w["demons"] = r.full.demons;
+      w["demon_divisor"] = r.divisor;
+      w["features"] = r.full.features;
+      w["max_active"] = r.full.max_active;
+      w["target_policies"] = r.full.policies;
+      w["warmup_steps"] = r.warmup;
+      w["engine"] = to_json(r.engine);
+      w["per_demon"] = to_json(r.per_demon);
+      if (r.engine.measured && r.per_demon.measured) {
+        w["speedup"] = r.per_demon.step_s / r.engine.step_s;
+        w["max_value_difference"] = r.max_value_diff;
+      }
+      if (r.engine.measured) w["bandwidth_fraction"] = r.engine.bytes_per_step / r.engine.step_s / bw.bound();
+      if (r.has_constant) {
+        const ConstantCost& c = r.constant;
+        w["constant_cost"] = {{"demons", c.demons},
+                              {"demon_divisor", c.divisor},
+                              {"units", c.units},
+                              {"peak_reset", c.peak_reset},
+                              {"run_s", c.run_s},
+                              {"early", to_json(c.early)},
+                              {"late", to_json(c.late)},
+                              {"ratio", c.ratio()}};
+      }
+      j["workloads"][r.name] = w;
+    }
+    nlohmann::ordered_json gj = nlohmann::ordered_json::array();
+    for (const Goal& g : goals)
+      gj.push_back({{"goal", g.what},
+                    {"workload", g.workload},
+                    {"measured", g.measured},
+                    {"target", g.goal},
+                    {"result", verdict(g)}});
+    j["goals"] = gj;
+    *json_out << j.dump(2) << "\n";
+    json_out->close();
+    if (!*json_out) {
+      print_error(kCommand, fmt::format("--json: cannot write '{}'", f.json));
+      return kExitInternal;
+    }
+  }
+  if (!std::cout) {
+    print_error(kCommand, "cannot write the results to stdout");
+    return kExitInternal;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Subcommand add_bench_command(CLI::App& app) {
+  auto flags = std::make_shared<BenchFlags>();
+  BenchFlags& f = *flags;
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Measure the issue-3 benchmark hordes (nexting, scaling) against their goals");
+  cmd->add_option("--workload", f.workload, "which workload: nexting, scaling or all (default)")
+      ->check(CLI::IsMember({"nexting", "scaling", "all"}));
+  cmd->add_option("--steps", f.steps,
+                  "timed engine steps per workload (default 100; --quick 20); the per-demon "
+                  "objects run a fifth of them (at least 2)");
+  cmd->add_option("--threads", f.threads, "engine threads (default 1)");
+  cmd->add_option("--seed", f.seed, "seed of the synthetic sensorimotor stream (default 1)");
+  cmd->add_flag("--quick", f.quick,
+                "scaled down (demons / 50) and short: a few seconds, for tests and CI");
+  cmd->add_flag("--full-length", f.full_length,
+                "run the constant-cost check at full size, over 1,001,000 steps unless "
+                "--constant-cost-steps says otherwise (hours), instead of with the demons "
+                "divided by 50");
+  cmd->add_option("--constant-cost-steps", f.constant_steps,
+                  "the constant-cost check compares steps 1,000-2,000 with steps N-(N+1,000) "
+                  "(default 20000; the issue's check is 1000000; 0 skips it)");
+  cmd->add_option("--json", f.json, "also write every figure to this JSON file");
+  cmd->footer(
+      "Prints a table on stdout: each goal as measured value, goal, met / NOT met.\n"
+      "Exit 0 whether or not goals are met, 2 on a bad flag. See docs/performance.md.");
+  return Subcommand{cmd, [flags] { return run_bench(*flags); }};
+}
+
+}  // namespace horde::cli

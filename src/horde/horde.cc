@@ -1,0 +1,622 @@
+// The engine: signals -> feature sets -> units (by dependency stage, over a
+// fixed thread pool) -> values, policies and online returns. See horde.h for
+// the contract and docs/architecture.md for the data path.
+#include "horde/horde/horde.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <tuple>
+
+#include "horde/compiled_expression.h"
+#include "horde/features/action_features.h"
+#include "horde/features/feature_set.h"
+#include "horde/horde/checkpoint.h"
+#include "horde/learners/learner_state.h"
+#include "horde/stage_pool.h"
+#include "horde/units.h"
+
+namespace horde {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The key under which demons share a unit (and so a trace): everything the
+// learner update depends on except the cumulant and terminal pseudo-reward.
+std::string group_key(const HordeSpec& spec, const DemonSpec& d, std::size_t stage) {
+  std::ostringstream k;
+  k.precision(17);
+  const LearnerParams& p = d.learner.params;
+  const TraceOptions& t = d.learner.trace;
+  const LearnerInfo* info = find_learner(d.learner.algorithm);
+  k << stage << '|' << d.feature_set << '|' << d.policy << '|' << d.gamma.text << '|'
+    << d.lambda.text << '|' << (info ? info->name : d.learner.algorithm) << '|' << p.alpha << ','
+    << p.alpha_h << ',' << p.beta << ',' << p.zeta << ',' << p.psi0 << ',' << p.psi_max << ','
+    << p.rho_bar << ',' << p.c_bar << ',' << p.tdrc_beta << ',' << p.epsilon << '|'
+    << static_cast<int>(t.kind) << ',' << t.threshold << ',' << t.max_entries << '|'
+    << static_cast<int>(d.returns) << ',' << d.return_weight_cap;
+  (void)spec;
+  return k.str();
+}
+
+// One feature set of the spec, computed once per step, double-buffered
+// (S_{t-1} and S_t), with the stacked phi(s, a) when action-value demons use
+// it.
+struct FeatureSlot {
+  FeatureSet set;
+  SparseVector x[2];
+  // Stacking: for component c, whether it is shared, and its offset in the
+  // per-action (state) part or in the shared part.
+  bool stacked = false;
+  std::vector<bool> shared;
+  std::vector<FeatureIndex> begin, end, new_offset;
+  std::size_t state_size = 0, shared_size = 0;
+  std::vector<ActionStacker> stacker;  // 2 when stacked
+  SparseVector x_state, x_shared;      // scratch for the split
+  std::vector<SparseView> phi[2];      // (n_actions) views into stacker[i]
+
+  explicit FeatureSlot(FeatureSet s) : set(std::move(s)) {}
+};
+
+// A StateVisitor that only reads: the bytes the learning state takes.
+}  // namespace
+
+struct Horde::Impl {
+  HordeSpec spec;
+  HordeOptions options;
+  std::size_t n_actions = 0;
+  std::vector<std::string> sensor_names;
+  std::vector<std::size_t> sensor_of_signal;  // (n_signals) position in the observation, or kNone
+  std::vector<double> signals;                // (n_signals) at S_t
+  std::vector<double> held;                   // (n_signals) last finite value
+  std::vector<std::uint64_t> has_held;        // (n_signals)
+  std::vector<CompiledExpression> signal_formula;  // (n_signals); unused for sensors
+  std::vector<FeatureSlot> features;
+  int cur = 0;  // which buffer of each slot holds S_t
+  std::vector<double> pi[2];  // (n_policies x n_actions), double-buffered like features
+  std::vector<std::vector<CompiledExpression>> policy_weights;  // kFormula policies
+  std::vector<double> values, predictions;  // (n_demons)
+  std::vector<std::unique_ptr<Unit>> units;
+  std::vector<std::size_t> action_units;      // units of action-value demons
+  std::vector<std::pair<std::size_t, std::size_t>> demon_unit;  // demon -> (unit, k)
+  std::vector<std::vector<std::vector<std::size_t>>> plans;  // [stage][thread] -> units
+  std::unique_ptr<StagePool> pool;
+  StepFrame frame;
+  HordeCounters counters;
+  std::uint64_t has_state = 0, has_action = 0;
+  std::uint64_t action = 0;
+  double b = 1.0;
+  ReturnStats empty_stats;
+
+  Status build();
+  void compute_features();
+  void stack(FeatureSlot& s);
+  void restack_current() {
+    for (FeatureSlot& s : features)
+      if (s.stacked) stack(s);
+  }
+  void compute_policies();
+  void gap();
+  void refresh_frame();
+  // Visits all learning state; when loading, a malformed x(S_t) is reported
+  // in load_error.
+  void visit(StateVisitor& v, bool loading);
+  Status load_error;
+  std::string layout() const;
+};
+
+Status Horde::Impl::build() {
+  const std::size_t n_signals = spec.signals.size();
+  const std::size_t n_demons = spec.demons.size();
+  n_actions = spec.actions.size();
+  signals.assign(n_signals, 0.0);
+  held.assign(n_signals, 0.0);
+  has_held.assign(n_signals, 0);
+  values.assign(n_demons, kNaN);
+  predictions.assign(n_demons, kNaN);
+  sensor_of_signal.assign(n_signals, kNone);
+  signal_formula.resize(n_signals);
+  for (std::size_t i = 0; i < n_signals; ++i) {
+    const SignalSpec& s = spec.signals[i];
+    if (!s.derived()) {
+      sensor_of_signal[i] = sensor_names.size();
+      sensor_names.push_back(s.sensor);
+      continue;
+    }
+    auto c = CompiledExpression::compile(s.formula, spec, signals, values);
+    if (!c.ok()) return c.status();
+    signal_formula[i] = std::move(c).value();
+  }
+
+  // Which feature sets action-value demons use: those are stacked per action.
+  std::vector<bool> stack(spec.feature_sets.size(), false);
+  for (const DemonSpec& d : spec.demons)
+    if (d.values == DemonSpec::Values::kAction) stack[d.feature_set] = true;
+  features.reserve(spec.feature_sets.size());
+  for (std::size_t f = 0; f < spec.feature_sets.size(); ++f) {
+    const FeatureSetSpec& fs = spec.feature_sets[f];
+    auto set = FeatureSet::create(fs.config);
+    if (!set.ok())
+      return Status::InvalidArgument(fs.where.str() + ": feature set \"" + fs.name +
+                                     "\": " + set.status().message());
+    features.emplace_back(std::move(set).value());
+    FeatureSlot& slot = features.back();
+    slot.x[0] = slot.set.make_vector();
+    slot.x[1] = slot.set.make_vector();
+    if (!stack[f]) continue;
+    slot.stacked = true;
+    const std::size_t nc = slot.set.num_components();
+    slot.shared.assign(nc, false);
+    std::size_t state_active = 0, shared_active = 0;
+    for (std::size_t c = 0; c < nc; ++c) {
+      slot.shared[c] = c < fs.shared.size() && fs.shared[c];
+      slot.begin.push_back(slot.set.offset(c));
+      slot.end.push_back(static_cast<FeatureIndex>(slot.set.offset(c) + slot.set.component_size(c)));
+      std::size_t& size = slot.shared[c] ? slot.shared_size : slot.state_size;
+      slot.new_offset.push_back(static_cast<FeatureIndex>(size));
+      size += slot.set.component_size(c);
+    }
+    // The most active per part: bounded by the whole set's and by its size.
+    state_active = std::min(slot.set.max_active(), slot.state_size);
+    shared_active = std::min(slot.set.max_active(), slot.shared_size);
+    for (int i = 0; i < 2; ++i) {
+      auto st = ActionStacker::create({.num_actions = n_actions,
+                                       .state_size = slot.state_size,
+                                       .state_max_active = state_active,
+                                       .shared_size = slot.shared_size,
+                                       .shared_max_active = shared_active});
+      if (!st.ok())
+        return Status::InvalidArgument(fs.where.str() + ": feature set \"" + fs.name +
+                                       "\": " + st.status().message());
+      slot.stacker.push_back(std::move(st).value());
+    }
+    slot.x_state = SparseVector(slot.set.max_active());
+    slot.x_shared = SparseVector(slot.set.max_active());
+    for (int i = 0; i < 2; ++i) slot.phi[i].assign(n_actions, SparseView{});
+  }
+
+  // Policies.
+  const std::size_t n_policies = spec.policies.size();
+  pi[0].assign(n_policies * n_actions, 0.0);
+  pi[1].assign(n_policies * n_actions, 0.0);
+  policy_weights.resize(n_policies);
+  std::vector<std::vector<std::size_t>> policies_of_demon(n_demons);
+  for (std::size_t p = 0; p < n_policies; ++p) {
+    const PolicySpec& ps = spec.policies[p];
+    switch (ps.kind) {
+      case PolicySpec::Kind::kFixed:
+        for (int i = 0; i < 2; ++i)
+          std::copy(ps.probabilities.begin(), ps.probabilities.end(),
+                    pi[i].begin() + static_cast<std::ptrdiff_t>(p * n_actions));
+        break;
+      case PolicySpec::Kind::kFormula:
+        for (const Expression& e : ps.weights) {
+          auto c = CompiledExpression::compile(e, spec, signals, values);
+          if (!c.ok()) return c.status();
+          policy_weights[p].push_back(std::move(c).value());
+        }
+        break;
+      default:
+        policies_of_demon[ps.demon].push_back(p);
+        break;
+    }
+  }
+
+  // Stages: one more than the deepest dependency.
+  std::vector<std::size_t> stage(n_demons, 0);
+  std::size_t n_stages = 1;
+  for (std::size_t d : spec.demon_order) {
+    for (std::size_t dep : spec.demons[d].depends_on) stage[d] = std::max(stage[d], stage[dep] + 1);
+    n_stages = std::max(n_stages, stage[d] + 1);
+  }
+
+  // Units: state-value demons grouped by key, in order of first appearance;
+  // each action-value demon alone.
+  std::map<std::string, std::size_t> group_of_key;
+  std::vector<UnitBuild> builds;
+  for (std::size_t d = 0; d < n_demons; ++d) {
+    const DemonSpec& ds = spec.demons[d];
+    if (ds.values == DemonSpec::Values::kState) {
+      const std::string key = group_key(spec, ds, stage[d]);
+      auto it = group_of_key.find(key);
+      if (it != group_of_key.end()) {
+        builds[it->second].demons.push_back(d);
+        continue;
+      }
+      group_of_key.emplace(key, builds.size());
+    }
+    UnitBuild ub;
+    ub.spec = &spec;
+    ub.demons = {d};
+    ub.stage = stage[d];
+    const FeatureSlot& slot = features[ds.feature_set];
+    ub.n_features = ds.values == DemonSpec::Values::kState ? slot.set.size()
+                                                           : slot.stacker[0].size();
+    ub.signals = signals;
+    ub.demon_values = values;
+    ub.own_policies = policies_of_demon[d];
+    ub.double_precision = spec.engine.double_precision;
+    builds.push_back(std::move(ub));
+  }
+  demon_unit.assign(n_demons, {0, 0});
+  std::vector<std::vector<std::size_t>> units_of_stage(n_stages);
+  std::vector<double> cost;
+  for (std::size_t u = 0; u < builds.size(); ++u) {
+    const std::string learner = spec.demons[builds[u].demons[0]].learner.algorithm;
+    const LearnerInfo* info = find_learner(learner);
+    if (info != nullptr && info->name == "sarsa")
+      return Status::InvalidArgument(
+          spec.demons[builds[u].demons[0]].where.str() + ": demon \"" +
+          spec.demons[builds[u].demons[0]].name +
+          "\": sarsa learns from the next action A_{t+1}, which a horde does not know when it "
+          "learns; use expected-sarsa or greedy-gq");
+    auto unit = make_unit(builds[u]);
+    if (!unit.ok()) return unit.status();
+    for (std::size_t k = 0; k < builds[u].demons.size(); ++k)
+      demon_unit[builds[u].demons[k]] = {u, k};
+    if (spec.demons[builds[u].demons[0]].values == DemonSpec::Values::kAction)
+      action_units.push_back(u);
+    units_of_stage[builds[u].stage].push_back(u);
+    const FeatureSlot& slot = features[spec.demons[builds[u].demons[0]].feature_set];
+    cost.push_back(static_cast<double>(builds[u].demons.size()) *
+                   static_cast<double>(slot.set.max_active() + 16));
+    units.push_back(std::move(unit).value());
+  }
+
+  // The plan: in each stage, units by decreasing cost to the least loaded
+  // thread (a fixed assignment, so the same thread always runs a unit).
+  const std::size_t threads = std::max<std::size_t>(1, options.threads);
+  plans.assign(n_stages, std::vector<std::vector<std::size_t>>(threads));
+  for (std::size_t s = 0; s < n_stages; ++s) {
+    std::vector<std::size_t> order = units_of_stage[s];
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b2) { return cost[a] > cost[b2]; });
+    std::vector<double> load(threads, 0.0);
+    for (std::size_t u : order) {
+      const std::size_t w = static_cast<std::size_t>(
+          std::min_element(load.begin(), load.end()) - load.begin());
+      plans[s][w].push_back(u);
+      load[w] += cost[u];
+    }
+    for (auto& p : plans[s]) std::sort(p.begin(), p.end());
+  }
+  pool = std::make_unique<StagePool>(threads);
+
+  frame.n_actions = n_actions;
+  frame.divergence_threshold = spec.engine.divergence_threshold;
+  frame.x_prev.assign(features.size(), SparseView{});
+  frame.x_cur.assign(features.size(), SparseView{});
+  frame.phi_prev.assign(features.size(), {});
+  frame.phi_cur.assign(features.size(), {});
+  frame.values = values;
+  frame.predictions = predictions;
+  refresh_frame();
+  return Status::Ok();
+}
+
+// Points the frame at the current buffers.
+void Horde::Impl::refresh_frame() {
+  const int prev = 1 - cur;
+  for (std::size_t f = 0; f < features.size(); ++f) {
+    FeatureSlot& s = features[f];
+    frame.x_prev[f] = s.x[prev].view();
+    frame.x_cur[f] = s.x[cur].view();
+    if (s.stacked) {
+      frame.phi_prev[f] = s.phi[prev];
+      frame.phi_cur[f] = s.phi[cur];
+    }
+  }
+  frame.pi_prev = pi[prev];
+  frame.pi_cur = pi[cur];
+}
+
+// Computes every feature set at S_t into the `cur` buffers.
+void Horde::Impl::compute_features() {
+  const int last = has_action ? static_cast<int>(action) : kNoAction;
+  for (FeatureSlot& s : features) {
+    SparseVector& x = s.x[cur];
+    s.set.compute(signals, last, &x);
+    if (s.stacked) stack(s);
+  }
+}
+
+// Splits x(S_t) into its per-action and shared parts and stacks phi(S_t, a).
+void Horde::Impl::stack(FeatureSlot& s) {
+  {
+    const SparseVector& x = s.x[cur];
+    s.x_state.clear();
+    s.x_shared.clear();
+    const SparseView v = x.view();
+    std::size_t c = 0;
+    for (std::size_t j = 0; j < v.size(); ++j) {
+      const FeatureIndex i = v.indices[j];
+      if (i < s.begin[c] || i >= s.end[c]) {
+        c = 0;
+        while (i >= s.end[c]) ++c;
+      }
+      const FeatureIndex k = i - s.begin[c] + s.new_offset[c];
+      SparseVector& part = s.shared[c] ? s.x_shared : s.x_state;
+      if (v.binary()) part.push_back(k);
+      else part.push_back(k, v.values[j]);
+    }
+    ActionStacker& st = s.stacker[static_cast<std::size_t>(cur)];
+    st.stack(s.x_state.view(), s.x_shared.view());
+    for (std::size_t a = 0; a < n_actions; ++a) s.phi[cur][a] = st.phi(a);
+  }
+}
+
+// Fixed and formula policies at S_t (demon policies are filled by their
+// demons' units during the stages).
+void Horde::Impl::compute_policies() {
+  std::vector<double>& p_cur = pi[cur];
+  for (std::size_t p = 0; p < spec.policies.size(); ++p) {
+    const PolicySpec& ps = spec.policies[p];
+    double* row = p_cur.data() + p * n_actions;
+    if (ps.kind == PolicySpec::Kind::kFixed) continue;  // both buffers hold it
+    if (ps.kind != PolicySpec::Kind::kFormula) continue;
+    double sum = 0.0;
+    bool ok = true;
+    for (std::size_t a = 0; a < n_actions; ++a) {
+      const double w = policy_weights[p][a].eval();
+      ok = ok && std::isfinite(w) && w >= 0.0;
+      row[a] = w;
+      sum += w;
+    }
+    // Preferences that are not usable (negative, not finite, all zero) give
+    // the uniform policy rather than a NaN ratio.
+    if (!ok || !(sum > 0.0)) {
+      for (std::size_t a = 0; a < n_actions; ++a) row[a] = 1.0 / static_cast<double>(n_actions);
+    } else {
+      for (std::size_t a = 0; a < n_actions; ++a) row[a] /= sum;
+    }
+  }
+}
+
+void Horde::Impl::gap() {
+  for (auto& u : units) u->gap();
+  has_state = 0;
+  has_action = 0;
+}
+
+std::string Horde::Impl::layout() const {
+  std::ostringstream o;
+  o << "horde-layout 1; signals " << spec.signals.size() << "; actions " << n_actions
+    << "; precision " << (spec.engine.double_precision ? "double" : "float") << "\n";
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    const UnitInfo info = units[u]->info();
+    o << "unit " << u << " " << info.learner << " n=" << info.n_features << " demons";
+    for (std::size_t d : info.demons) o << " " << spec.demons[d].name;
+    o << "\n";
+  }
+  return o.str();
+}
+
+void Horde::Impl::visit(StateVisitor& v, bool loading) {
+  v.visit("engine/observations", counters.observations);
+  v.visit("engine/updates", counters.updates);
+  v.visit("engine/skipped", counters.skipped);
+  v.visit("engine/held", counters.held);
+  v.visit("engine/has_state", has_state);
+  v.visit("engine/has_action", has_action);
+  v.visit("engine/action", action);
+  v.visit("engine/b", b);
+  v.visit("engine/signals", std::span<double>(signals));
+  v.visit("engine/held_values", std::span<double>(held));
+  v.visit("engine/has_held", std::span<std::uint64_t>(has_held));
+  v.visit("engine/values", std::span<double>(values));
+  v.visit("engine/predictions", std::span<double>(predictions));
+  v.visit("engine/pi", std::span<double>(pi[cur]));
+  for (std::size_t f = 0; f < features.size(); ++f) {
+    FeatureSlot& s = features[f];
+    const std::string p = "features/" + std::to_string(f) + "/";
+    PrefixedVisitor fv(p, v);
+    s.set.visit_state(fv);
+    // x(S_t): indices and, when real-valued, values.
+    std::vector<std::int64_t> idx;
+    std::vector<double> val;
+    if (!loading) {
+      const SparseView x = s.x[cur].view();
+      idx.assign(x.indices.begin(), x.indices.end());
+      if (!x.binary()) val.assign(x.values.begin(), x.values.end());
+    }
+    v.visit(p + "x_indices", idx);
+    v.visit(p + "x_values", val);
+    if (loading) {
+      SparseVector& x = s.x[cur];
+      x.clear();
+      bool ok = idx.size() <= x.capacity() && (val.empty() || val.size() == idx.size());
+      for (std::size_t j = 0; ok && j < idx.size(); ++j) {
+        if (idx[j] < 0 || static_cast<std::size_t>(idx[j]) >= s.set.size()) {
+          ok = false;
+          break;
+        }
+        const auto i = static_cast<FeatureIndex>(idx[j]);
+        if (val.empty()) x.push_back(i);
+        else x.push_back(i, val[j]);
+      }
+      if (!ok && load_error.ok())
+        load_error = Status::Corruption("section \"" + p +
+                                        "x_indices\": the features of the current state do not "
+                                        "fit feature set \"" + spec.feature_sets[f].name + "\"");
+    }
+  }
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    PrefixedVisitor uv("unit/" + std::to_string(u) + "/", v);
+    units[u]->visit_state(uv);
+  }
+}
+
+Result<std::unique_ptr<Horde>> Horde::create(const HordeSpec& spec, const HordeOptions& options) {
+  if (Status s = validate(spec); !s.ok()) return s;
+  if (options.threads == 0)
+    return Status::InvalidArgument("threads: expected at least 1, got 0");
+  auto impl = std::make_unique<Impl>();
+  impl->spec = spec;
+  impl->options = options;
+  if (Status s = impl->build(); !s.ok()) return s;
+  return std::unique_ptr<Horde>(new Horde(std::move(impl)));
+}
+
+Horde::Horde(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Horde::~Horde() = default;
+
+const HordeSpec& Horde::spec() const { return impl_->spec; }
+const std::vector<std::string>& Horde::sensors() const { return impl_->sensor_names; }
+std::size_t Horde::n_demons() const { return impl_->spec.demons.size(); }
+bool Horde::has_state() const { return impl_->has_state != 0; }
+std::span<const double> Horde::values() const { return impl_->values; }
+std::span<const double> Horde::predictions() const { return impl_->predictions; }
+const HordeCounters& Horde::counters() const { return impl_->counters; }
+
+void Horde::observe(std::span<const double> sensors, ReturnSink* sink) {
+  Impl& m = *impl_;
+  ++m.counters.observations;
+  // A state with no action recorded breaks the chain of transitions.
+  if (m.has_state && !m.has_action) m.gap();
+
+  // Signals, in order; a missing reading is held or skips the observation.
+  for (std::size_t i = 0; i < m.signals.size(); ++i) {
+    const std::size_t s = m.sensor_of_signal[i];
+    double x = s != kNone ? sensors[s] : m.signal_formula[i].eval();
+    if (!std::isfinite(x)) {
+      if (m.spec.signals[i].missing == MissingPolicy::kHold && m.has_held[i]) {
+        x = m.held[i];
+        ++m.counters.held;
+      } else {
+        ++m.counters.skipped;
+        m.gap();
+        return;
+      }
+    } else {
+      m.held[i] = x;
+      m.has_held[i] = 1;
+    }
+    m.signals[i] = x;
+  }
+
+  const bool learn = m.has_state && m.has_action;
+  m.cur = 1 - m.cur;
+  m.compute_features();
+  m.compute_policies();
+  m.refresh_frame();
+  m.frame.learn = learn;
+  m.frame.action = static_cast<std::size_t>(m.action);
+  m.frame.b = m.b;
+  m.frame.step = m.counters.updates;
+  m.frame.obs = m.counters.observations - 1;
+  m.frame.parallel_returns = sink == nullptr;
+  auto body = [&m](std::size_t u) { m.units[u]->step(m.frame); };
+  for (const auto& plan : m.plans) m.pool->run(plan, body);
+  if (sink != nullptr)
+    for (auto& u : m.units) u->returns_step(m.frame, sink);
+  if (learn) ++m.counters.updates;
+  std::uint64_t frozen = 0;
+  for (const auto& u : m.units) frozen += u->n_frozen();
+  m.counters.frozen = frozen;
+  m.has_state = 1;
+  m.has_action = 0;
+}
+
+void Horde::act(std::size_t action, double b) {
+  Impl& m = *impl_;
+  if (!m.has_state) return;
+  m.action = action;
+  m.b = b;
+  m.has_action = 1;
+  for (std::size_t u : m.action_units) m.units[u]->act(action, m.predictions);
+}
+
+void Horde::behaviour(std::span<double> probs) const {
+  const Impl& m = *impl_;
+  const double* row = m.pi[m.cur].data() + m.spec.behaviour * m.n_actions;
+  std::copy(row, row + m.n_actions, probs.begin());
+}
+
+const ReturnStats& Horde::return_stats(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  const ReturnStats* s = impl_->units[u]->return_stats(j);
+  return s != nullptr ? *s : impl_->empty_stats;
+}
+
+std::string Horde::return_summary(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->return_summary(j);
+}
+
+bool Horde::frozen(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->frozen(j);
+}
+
+std::uint64_t Horde::frozen_at(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->frozen_at(j);
+}
+
+std::vector<UnitInfo> Horde::units() const {
+  std::vector<UnitInfo> out;
+  for (const auto& u : impl_->units) out.push_back(u->info());
+  return out;
+}
+
+double Horde::bytes_touched_per_step() const {
+  double bytes = 0.0;
+  for (const auto& u : impl_->units) bytes += u->bytes_touched(impl_->frame);
+  return bytes;
+}
+
+std::size_t Horde::memory_bytes() const {
+  std::size_t bytes = 0;
+  for (const auto& u : impl_->units) {
+    const UnitInfo i = u->info();
+    bytes += i.weight_bytes + i.trace_bytes + i.return_bytes;
+  }
+  return bytes;
+}
+
+std::vector<double> Horde::weights(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->weights(j);
+}
+
+Status Horde::save(const std::string& path) const {
+  CheckpointWriter writer;
+  const std::string layout = impl_->layout();
+  writer.add_string("horde/layout", layout);
+  StateSaver saver("", &writer);
+  impl_->visit(saver, /*loading=*/false);
+  if (!writer.status().ok()) return writer.status();
+  return writer.write_atomically(path);
+}
+
+Status Horde::restore(const std::string& path) {
+  auto ckpt = Checkpoint::read(path);
+  if (!ckpt.ok()) return ckpt.status();
+  const Checkpoint& c = ckpt.value();
+  auto layout = c.string("horde/layout");
+  if (!layout.ok())
+    return Status::Corruption(path + ": not a horde checkpoint: " + layout.status().message());
+  auto fresh = std::make_unique<Impl>();
+  fresh->spec = impl_->spec;
+  fresh->options = impl_->options;
+  if (Status s = fresh->build(); !s.ok()) return s;
+  if (layout.value() != fresh->layout())
+    return Status::InvalidArgument(path +
+                                   ": the checkpoint was written by a horde with other demons, "
+                                   "learners or features; this horde is:\n" +
+                                   fresh->layout() + "the checkpoint's is:\n" +
+                                   std::string(layout.value()));
+  StateLoader loader("", c);
+  fresh->visit(loader, /*loading=*/true);
+  if (!loader.status().ok()) return Status::Corruption(path + ": " + loader.status().message());
+  if (!fresh->load_error.ok()) return fresh->load_error;
+  // The stacked features of S_t follow from x(S_t).
+  fresh->restack_current();
+  fresh->refresh_frame();
+  impl_ = std::move(fresh);
+  return Status::Ok();
+}
+
+}  // namespace horde
