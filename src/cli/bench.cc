@@ -1,5 +1,6 @@
 #include "cli/bench.h"
 
+#include <malloc.h>
 #include <sys/resource.h>
 #include <time.h>
 #include <unistd.h>
@@ -101,6 +102,7 @@ double proc_kb(const char* path, std::string_view key) {
 struct Resident {
   double peak_mib = kNaN;
   double current_mib = kNaN;
+  double heap_mib = kNaN;  // allocated and not freed (glibc mallinfo2), mmap'd blocks included
 };
 
 Resident resident() {
@@ -108,6 +110,8 @@ Resident resident() {
   rusage u{};
   if (getrusage(RUSAGE_SELF, &u) == 0) r.peak_mib = static_cast<double>(u.ru_maxrss) / 1024.0;
   r.current_mib = proc_kb("/proc/self/status", "VmRSS") / kMiB;
+  const struct mallinfo2 mi = mallinfo2();
+  r.heap_mib = static_cast<double>(mi.uordblks + mi.hblkhd) / kMiB;
   return r;
 }
 
@@ -122,7 +126,9 @@ bool reset_peak_resident() {
 }
 
 nlohmann::ordered_json to_json(const Resident& r) {
-  return {{"peak_ru_maxrss_mib", r.peak_mib}, {"vmrss_mib", r.current_mib}};
+  return {{"peak_ru_maxrss_mib", r.peak_mib},
+          {"vmrss_mib", r.current_mib},
+          {"heap_allocated_mib", r.heap_mib}};
 }
 
 // Memory bandwidth: a memcpy of `bytes` repeated, bytes read + written per
@@ -615,6 +621,12 @@ int run_bench(const BenchFlags& f) {
       bw.bytes >> 20, bw.repetitions, bw.one_thread / 1e9, bw.all_threads / 1e9, bw.threads,
       bw.bound() / 1e9);
 
+  // With one engine thread the process CPU time per step is the work itself,
+  // without the time other jobs of a shared machine took the core away: the
+  // same figure from it follows in brackets.
+  auto cpu_note = [&](double v, const char* format) {
+    return threads == 1 ? " [cpu " + fmt::format(fmt::runtime(format), v) + "]" : std::string();
+  };
   std::vector<Goal> goals;
   for (const WorkloadResult& r : results) {
     const Shape& s = r.full;
@@ -666,21 +678,30 @@ int run_bench(const BenchFlags& f) {
     const std::string scaled = r.divisor > 1 ? " (scaled down)" : "";
     Goal g1{.what = "steps per second" + scaled,
             .workload = r.name,
-            .measured = e.measured ? fmt::format("{:.1f}", e.steps_per_s()) : "-",
+            .measured = e.measured ? fmt::format("{:.1f}{}", e.steps_per_s(),
+                                                 cpu_note(1.0 / e.cpu_step_s, "{:.1f}"))
+                                   : "-",
             .goal = fmt::format(">= {:.0f}", kGoalStepsPerSecond),
             .measurable = e.measured,
             .met = e.measured && e.steps_per_s() >= kGoalStepsPerSecond};
     const double fraction = e.bytes_per_step / e.step_s / bw.bound();
     Goal g2{.what = "fraction of memory bandwidth" + scaled,
             .workload = r.name,
-            .measured = e.measured ? fmt::format("{:.2f}", fraction) : "-",
+            .measured = e.measured
+                            ? fmt::format("{:.2f}{}", fraction,
+                                          cpu_note(e.bytes_per_step / e.cpu_step_s / bw.bound(),
+                                                   "{:.2f}"))
+                            : "-",
             .goal = fmt::format(">= {:.1f}", kGoalBandwidthFraction),
             .measurable = e.measured,
             .met = e.measured && fraction >= kGoalBandwidthFraction};
     const double speedup = p.step_s / e.step_s;
     Goal g3{.what = "speedup over one object per demon" + scaled,
             .workload = r.name,
-            .measured = e.measured && p.measured ? fmt::format("{:.1f}x", speedup) : "-",
+            .measured = e.measured && p.measured
+                            ? fmt::format("{:.1f}x{}", speedup,
+                                          cpu_note(p.cpu_step_s / e.cpu_step_s, "{:.1f}x"))
+                            : "-",
             .goal = fmt::format(">= {:.0f}x", kGoalSpeedup),
             .measurable = e.measured && p.measured,
             .met = e.measured && p.measured && speedup >= kGoalSpeedup};
@@ -697,14 +718,15 @@ int run_bench(const BenchFlags& f) {
                         : " (full size)",
           grouped(c.demons), r.constant_shape.learners, c.units,
           grouped(c.late.first + c.late.length), c.run_s);
-      std::cout << fmt::format("  {:<32}{:>12}{:>12}{:>12}{:>14}{:>14}\n", "steps", "mean",
-                               "median", "CPU", "ru_maxrss", "VmRSS");
+      std::cout << fmt::format("  {:<32}{:>12}{:>12}{:>12}{:>14}{:>14}{:>14}\n",
+                               "steps (time per step)", "mean", "median", "CPU", "ru_maxrss",
+                               "VmRSS", "allocated");
       for (const Window* win : {&c.early, &c.late})
         std::cout << fmt::format(
-            "  {:<32}{:>9.3f} ms{:>9.3f} ms{:>9.3f} ms{:>10.1f} MiB{:>10.1f} MiB\n",
+            "  {:<32}{:>9.3f} ms{:>9.3f} ms{:>9.3f} ms{:>10.1f} MiB{:>10.1f} MiB{:>10.1f} MiB\n",
             fmt::format("{}-{}", grouped(win->first), grouped(win->first + win->length)),
             1e3 * win->mean_s, 1e3 * win->median_s, 1e3 * win->cpu_s, win->rss.peak_mib,
-            win->rss.current_mib);
+            win->rss.current_mib, win->rss.heap_mib);
       if (c.late.first != 1'000'000)
         std::cout << "  (the issue's late window is steps 1,000,000-1,001,000: "
                      "--constant-cost-steps 1000000)\n";
@@ -717,25 +739,33 @@ int run_bench(const BenchFlags& f) {
                               grouped(c.early.first + c.early.length),
                               c.divisor > 1 ? fmt::format(" (demons / {})", c.divisor) : ""),
           .workload = r.name,
-          .measured = fmt::format("{:.3f}", ratio),
+          .measured = fmt::format("{:.3f}{}", ratio,
+                                  cpu_note(c.late.cpu_s / c.early.cpu_s, "{:.3f}")),
           .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
           .met = std::fabs(ratio - 1.0) <= kGoalConstantCost});
+      // Not a goal of the issue: the memory allocated must not grow (the
+      // resident set may, as preallocated storage is first touched).
       goals.push_back(Goal{
-          .what = "peak resident memory, same two steps (info)",
+          .what = "allocated memory, same two steps (peak RSS in table)",
           .workload = r.name,
-          .measured = fmt::format("{:.1f} -> {:.1f} MiB", c.early.rss.peak_mib,
-                                  c.late.rss.peak_mib),
+          .measured = fmt::format("{:.1f} -> {:.1f} MiB", c.early.rss.heap_mib,
+                                  c.late.rss.heap_mib),
           .goal = "no growth",
-          .met = c.late.rss.peak_mib <= c.early.rss.peak_mib * 1.01 + 1.0});
+          .met = c.late.rss.heap_mib <= c.early.rss.heap_mib});
     }
   }
 
   std::cout << "\n== goals ==\n";
-  std::cout << fmt::format("  {:<62}{:<10}{:>22}{:>12}  {}\n", "goal", "workload", "measured",
-                           "goal", "result");
+  std::cout << fmt::format("  {:<66}{:<10}{:>30}{:>12}  {}\n", "goal", "workload",
+                           "measured (wall) [cpu]", "goal", "result");
   for (const Goal& g : goals)
-    std::cout << fmt::format("  {:<62}{:<10}{:>22}{:>12}  {}\n", g.what, g.workload, g.measured,
+    std::cout << fmt::format("  {:<66}{:<10}{:>30}{:>12}  {}\n", g.what, g.workload, g.measured,
                              g.goal, verdict(g));
+  std::cout << "(results are judged on wall-clock time"
+            << (threads == 1 ? "; [cpu ...] is the same figure from process CPU time, which a "
+                               "busy shared machine does not inflate"
+                             : "")
+            << ")\n";
   if (f.quick)
     std::cout << "(--quick: every workload scaled down and run briefly; these are not the "
                  "issue's figures)\n";

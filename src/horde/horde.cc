@@ -528,10 +528,12 @@ void Horde::act(std::size_t action, double b) {
   for (std::size_t u : m.action_units) m.units[u]->act(action, m.predictions);
 }
 
-void Horde::behaviour(std::span<double> probs) const {
+bool Horde::behaviour(std::span<double> probs) const {
   const Impl& m = *impl_;
+  if (m.spec.behaviour == kNone) return false;
   const double* row = m.pi[m.cur].data() + m.spec.behaviour * m.n_actions;
   std::copy(row, row + m.n_actions, probs.begin());
+  return true;
 }
 
 const ReturnStats& Horde::return_stats(std::size_t k) const {

@@ -19,16 +19,14 @@ bool before(const SourceLocation& a, const SourceLocation& b) {
 }
 
 constexpr std::string_view kPredictionKeys[] = {
-    "name",   "policy",  "features", "values",  "cumulant",          "gamma",
-    "terminal", "lambda", "learner", "returns", "return_weight_cap", "output"};
-constexpr std::string_view kControlKeys[] = {"name",    "features", "cumulant",
-                                             "gamma",   "terminal", "lambda",
-                                             "learner", "returns",  "return_weight_cap",
-                                             "output"};
-constexpr std::string_view kLearnerKeys[] = {"algorithm", "alpha",   "alpha_h", "eta",
-                                             "beta",      "zeta",    "psi0",    "psi_max",
-                                             "rho_bar",   "c_bar",   "tdrc_beta", "epsilon",
-                                             "trace"};
+    "name",     "policy", "features", "values",  "cumulant",          "gamma",
+    "terminal", "lambda", "learner",  "returns", "return_weight_cap", "output"};
+constexpr std::string_view kControlKeys[] = {
+    "name",    "features", "cumulant",          "gamma", "terminal", "lambda",
+    "learner", "returns",  "return_weight_cap", "output"};
+constexpr std::string_view kLearnerKeys[] = {"algorithm", "alpha",   "alpha_h", "eta",     "beta",
+                                             "zeta",      "psi0",    "psi_max", "rho_bar", "c_bar",
+                                             "tdrc_beta", "epsilon", "trace"};
 
 // The LearnerParams field each learner key sets.
 struct ParamField {
@@ -36,10 +34,10 @@ struct ParamField {
   double LearnerParams::*field;
 };
 constexpr ParamField kParamFields[] = {
-    {"alpha", &LearnerParams::alpha},     {"alpha_h", &LearnerParams::alpha_h},
-    {"beta", &LearnerParams::beta},       {"zeta", &LearnerParams::zeta},
-    {"psi0", &LearnerParams::psi0},       {"psi_max", &LearnerParams::psi_max},
-    {"rho_bar", &LearnerParams::rho_bar}, {"c_bar", &LearnerParams::c_bar},
+    {"alpha", &LearnerParams::alpha},         {"alpha_h", &LearnerParams::alpha_h},
+    {"beta", &LearnerParams::beta},           {"zeta", &LearnerParams::zeta},
+    {"psi0", &LearnerParams::psi0},           {"psi_max", &LearnerParams::psi_max},
+    {"rho_bar", &LearnerParams::rho_bar},     {"c_bar", &LearnerParams::c_bar},
     {"tdrc_beta", &LearnerParams::tdrc_beta}, {"epsilon", &LearnerParams::epsilon},
 };
 
@@ -77,13 +75,13 @@ TraceOptions read_trace(const TableReader& lr) {
   TraceOptions t;
   const toml::table* tt = lr.opt_table("trace");
   if (tt == nullptr) return t;
-  const TableReader r(lr.source(), *tt, lr.context() + " trace", {"kind", "threshold", "max_entries"},
-                      lr.bindings());
+  const TableReader r(lr.source(), *tt, lr.context() + " trace",
+                      {"kind", "threshold", "max_entries"}, lr.bindings());
   t.kind = r.choice("kind", {"sparse", "dense"}, 0) == 1 ? TraceOptions::Kind::kDense
-                                                          : TraceOptions::Kind::kSparse;
+                                                         : TraceOptions::Kind::kSparse;
   t.threshold = r.number("threshold", t.threshold);
-  t.max_entries = static_cast<std::size_t>(r.integer(
-      "max_entries", static_cast<std::int64_t>(t.max_entries), 1, std::int64_t{1} << 40));
+  t.max_entries = static_cast<std::size_t>(
+      r.integer("max_entries", static_cast<std::int64_t>(t.max_entries), 1, std::int64_t{1} << 40));
   if (std::string bad = validate(t); !bad.empty()) r.fail_here(bad);
   return t;
 }
@@ -163,8 +161,8 @@ LearnerSpec read_learner(const TableReader& dr, const DemonSpec& d) {
 // Checks a constant that must be in [0, 1].
 void check_unit(const TableReader& r, std::string_view key, const Expression& e) {
   if (e.kind == Expression::Kind::kConstant && !(e.value >= 0 && e.value <= 1))
-    fail(e.where, fmt::format("{}: {}: expected a value in [0, 1], got {}", r.context(), key,
-                              e.value));
+    fail(e.where,
+         fmt::format("{}: {}: expected a value in [0, 1], got {}", r.context(), key, e.value));
 }
 
 bool reads_demon(const Expression& e, std::size_t k) {
@@ -184,9 +182,10 @@ DemonSpec read_demon(const Source& src, const DemonSource& ds, std::size_t index
   if (ds.control) {
     if (ds.table->get("policy") != nullptr)
       fail(src.at(*ds.table->get("policy")),
-           context + ": policy: a control demon's target policy is greedy in its own action "
-                     "values, so it takes no policy (for a given target policy write a [[demon]] "
-                     "with values = \"action\" and learner gq)");
+           context +
+               ": policy: a control demon's target policy is greedy in its own action "
+               "values, so it takes no policy (for a given target policy write a [[demon]] "
+               "with values = \"action\" and learner gq)");
     if (ds.table->get("values") != nullptr)
       fail(src.at(*ds.table->get("values")),
            context + ": values: a control demon always learns action values");
@@ -208,9 +207,9 @@ DemonSpec read_demon(const Source& src, const DemonSource& ds, std::size_t index
     if (d.policy == kNone) {
       std::vector<std::string> all;
       for (const PolicySpec& p : spec.policies) all.push_back(p.name);
-      r.fail_at("policy", fmt::format("unknown policy \"{}\"{}; policies are: {}", policy,
-                                      did_you_mean(policy, all),
-                                      all.empty() ? "(none)" : name_list(all)));
+      r.fail_at("policy",
+                fmt::format("unknown policy \"{}\"{}; policies are: {}", policy,
+                            did_you_mean(policy, all), all.empty() ? "(none)" : name_list(all)));
     }
   }
   const std::string features = r.string("features");
@@ -218,12 +217,12 @@ DemonSpec read_demon(const Source& src, const DemonSource& ds, std::size_t index
   if (d.feature_set == kNone) {
     std::vector<std::string> all;
     for (const FeatureSetSpec& f : spec.feature_sets) all.push_back(f.name);
-    r.fail_at("features", fmt::format("unknown feature set \"{}\"{}; feature sets are: {}",
-                                      features, did_you_mean(features, all),
-                                      all.empty() ? "(none)" : name_list(all)));
+    r.fail_at("features",
+              fmt::format("unknown feature set \"{}\"{}; feature sets are: {}", features,
+                          did_you_mean(features, all), all.empty() ? "(none)" : name_list(all)));
   }
-  const Scope scope{.visible_signals = names.signals.size(), .demons = true,
-                    .reader = "a demon's expression"};
+  const Scope scope{
+      .visible_signals = names.signals.size(), .demons = true, .reader = "a demon's expression"};
   d.cumulant = read_expression(r, r.require("cumulant"), "cumulant", names, scope);
   d.gamma = read_expression(r, r.require("gamma"), "gamma", names, scope);
   check_unit(r, "gamma", d.gamma);
@@ -231,17 +230,25 @@ DemonSpec read_demon(const Source& src, const DemonSource& ds, std::size_t index
     d.terminal = read_expression(r, r.require("terminal"), "terminal", names, scope);
   if (r.has("lambda")) d.lambda = read_expression(r, r.require("lambda"), "lambda", names, scope);
   check_unit(r, "lambda", d.lambda);
-  for (const auto& [key, e] : {std::pair<std::string_view, const Expression*>{"cumulant", &d.cumulant},
-                               {"terminal", &d.terminal}, {"gamma", &d.gamma},
-                               {"lambda", &d.lambda}})
+  for (const auto& [key, e] :
+       {std::pair<std::string_view, const Expression*>{"cumulant", &d.cumulant},
+        {"terminal", &d.terminal},
+        {"gamma", &d.gamma},
+        {"lambda", &d.lambda}})
     if (reads_demon(*e, index))
       fail(e->where, fmt::format("{}: {}: a demon may not read its own value (\"{}\")", context,
                                  key, d.name));
   d.learner = read_learner(r, d);
   switch (r.choice("returns", {"matched", "importance", "on-policy"}, 0)) {
-    case 0: d.returns = OffPolicyReturn::kMatchedOnly; break;
-    case 1: d.returns = OffPolicyReturn::kImportanceSampled; break;
-    default: d.returns = OffPolicyReturn::kOnPolicy; break;
+    case 0:
+      d.returns = OffPolicyReturn::kMatchedOnly;
+      break;
+    case 1:
+      d.returns = OffPolicyReturn::kImportanceSampled;
+      break;
+    default:
+      d.returns = OffPolicyReturn::kOnPolicy;
+      break;
   }
   if (r.has("return_weight_cap")) {
     if (d.returns != OffPolicyReturn::kImportanceSampled)
@@ -256,10 +263,12 @@ DemonSpec read_demon(const Source& src, const DemonSource& ds, std::size_t index
     const Result<FeatureSetLayout> layout = feature_set_layout(spec.feature_sets[d.feature_set]);
     if (layout.ok()) {
       const FeatureSetLayout& l = layout.value();
-      const Result<ActionStacker> st = ActionStacker::create(
-          {.num_actions = spec.actions.size(), .state_size = l.stacked_size,
-           .state_max_active = l.stacked_max_active, .shared_size = l.shared_size,
-           .shared_max_active = l.shared_max_active});
+      const Result<ActionStacker> st =
+          ActionStacker::create({.num_actions = spec.actions.size(),
+                                 .state_size = l.stacked_size,
+                                 .state_max_active = l.stacked_max_active,
+                                 .shared_size = l.shared_size,
+                                 .shared_max_active = l.shared_max_active});
       if (!st.ok()) r.fail_at("features", st.status().message());
     }
   }
@@ -300,7 +309,8 @@ std::vector<DemonSource> collect_demons(const Source& src, const toml::table& ro
   std::vector<DemonSource> out;
   for (const Entry& e : entries) {
     if (e.kind == "generate") {
-      for (DemonSource& d : expand_generator(src, *e.table, names, spec)) out.push_back(std::move(d));
+      for (DemonSource& d : expand_generator(src, *e.table, names, spec))
+        out.push_back(std::move(d));
       continue;
     }
     DemonSource d;
@@ -327,8 +337,8 @@ std::vector<DemonSource> collect_demons(const Source& src, const toml::table& ro
                        d.context(), d.name, spec.signals[s].where.str()));
     const auto [it, fresh] = seen.emplace(d.name, i);
     if (!fresh)
-      fail(d.name_where, fmt::format("{}: name: demon \"{}\" is already defined at {}",
-                                     d.context(), d.name, out[it->second].name_where.str()));
+      fail(d.name_where, fmt::format("{}: name: demon \"{}\" is already defined at {}", d.context(),
+                                     d.name, out[it->second].name_where.str()));
   }
   return out;
 }
@@ -352,7 +362,7 @@ std::vector<std::size_t> demon_dependencies(const HordeSpec& spec, const DemonSp
 std::vector<std::size_t> topological_order(const std::vector<DemonSpec>& demons,
                                            std::vector<std::size_t>* cycle) {
   const std::size_t n = demons.size();
-  std::vector<std::size_t> waiting(n, 0);           // unmet dependencies
+  std::vector<std::size_t> waiting(n, 0);            // unmet dependencies
   std::vector<std::vector<std::size_t>> readers(n);  // who depends on k
   for (std::size_t k = 0; k < n; ++k)
     for (std::size_t j : demons[k].depends_on) {
@@ -431,9 +441,10 @@ void read_demons(const Source& src, const std::vector<DemonSource>& sources, con
   if (!cycle.empty()) {
     std::string msg = "dependency cycle: demon";
     for (std::size_t k : cycle) msg += fmt::format(" \"{}\" ->", spec->demons[k].name);
-    msg += fmt::format(" \"{}\" (a demon depends on the demons its expressions read and on the "
-                       "demon its policy is greedy in)",
-                       spec->demons[cycle.front()].name);
+    msg += fmt::format(
+        " \"{}\" (a demon depends on the demons its expressions read and on the "
+        "demon its policy is greedy in)",
+        spec->demons[cycle.front()].name);
     fail(spec->demons[cycle.front()].where, msg);
   }
 }

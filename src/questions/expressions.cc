@@ -4,9 +4,8 @@
 // variables it reads (GetUsedVar, which also lists names that are not
 // defined). Each variable must be a signal or a demon the expression may
 // read; the engine compiles the formula again over its own variables.
-#include <muParser.h>
-
 #include <fmt/format.h>
+#include <muParser.h>
 
 #include <algorithm>
 #include <charconv>
@@ -18,9 +17,7 @@
 namespace horde::questions_internal {
 namespace {
 
-bool is_ident_start(char c) {
-  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_';
-}
+bool is_ident_start(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; }
 bool is_ident_char(char c) { return is_ident_start(c) || (c >= '0' && c <= '9'); }
 bool is_digit(char c) { return c >= '0' && c <= '9'; }
 
@@ -69,8 +66,8 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   for (std::size_t i = 1; i <= a.size(); ++i)
     for (std::size_t j = 1; j <= b.size(); ++j) {
       const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
-      std::size_t v = std::min({d[(i - 1) * w + j] + 1, d[i * w + j - 1] + 1,
-                                d[(i - 1) * w + j - 1] + cost});
+      std::size_t v =
+          std::min({d[(i - 1) * w + j] + 1, d[i * w + j - 1] + 1, d[(i - 1) * w + j - 1] + cost});
       if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
         v = std::min(v, d[(i - 2) * w + j - 2] + 1);
       d[i * w + j] = v;
@@ -96,10 +93,10 @@ std::pair<Found, std::size_t> resolve_name(const TableReader& r, std::string_vie
     fail(at, fmt::format("{}: {}: {} may read only signals, not demon \"{}\"", r.context(), key,
                          scope.reader, name));
   }
-  std::vector<std::string> candidates(names.signals.begin(),
-                                      names.signals.begin() + static_cast<std::ptrdiff_t>(std::min(
-                                                                  scope.visible_signals,
-                                                                  names.signals.size())));
+  std::vector<std::string> candidates(
+      names.signals.begin(),
+      names.signals.begin() +
+          static_cast<std::ptrdiff_t>(std::min(scope.visible_signals, names.signals.size())));
   const std::size_t n_signals = candidates.size();
   if (scope.demons) candidates.insert(candidates.end(), names.demons.begin(), names.demons.end());
   std::string msg = fmt::format("{}: {}: unknown {} \"{}\"{}", r.context(), key,
@@ -187,8 +184,10 @@ std::string did_you_mean(std::string_view name, std::span<const std::string> can
     const bool prefix =
         name.size() >= 3 && c.size() >= 3 &&
         (c.starts_with(name) || std::string_view(name).starts_with(std::string_view(c)));
-    if (d <= (longest <= 4 ? 1 : 2) && d < longest) close.emplace_back(d, c);
-    else if (prefix) close.emplace_back(3, c);
+    if (d <= (longest <= 4 ? 1 : 2) && d < longest)
+      close.emplace_back(d, c);
+    else if (prefix)
+      close.emplace_back(3, c);
   }
   if (close.empty()) return "";
   std::stable_sort(close.begin(), close.end(),
@@ -241,7 +240,8 @@ FormulaInfo analyze_formula(const std::string& text) {
       const auto it = positions.find(name);
       const std::size_t pos = it != positions.end() ? it->second : text.find(name);
       if (!is_identifier(name))
-        return error(fmt::format("unexpected token \"{}\"", name), pos == std::string::npos ? 0 : pos);
+        return error(fmt::format("unexpected token \"{}\"", name),
+                     pos == std::string::npos ? 0 : pos);
       info.variables.emplace_back(name, pos);
     }
     std::sort(info.variables.begin(), info.variables.end(),
@@ -303,12 +303,11 @@ Expression read_expression(const TableReader& r, const toml::node& n, std::strin
     return e;
   }
   const std::string_view name = trim(text);
-  if (name.empty())
-    fail(e.where, fmt::format("{}: {}: the expression is empty", r.context(), key));
+  if (name.empty()) fail(e.where, fmt::format("{}: {}: the expression is empty", r.context(), key));
   if (is_identifier(name) && !is_reserved_name(name)) {
     const std::size_t offset = static_cast<std::size_t>(name.data() - text.data());
-    const auto [found, index] = resolve_name(r, key, std::string(name),
-                                             inside_string(src, n, text, offset), names, scope);
+    const auto [found, index] =
+        resolve_name(r, key, std::string(name), inside_string(src, n, text, offset), names, scope);
     e.kind = found == Found::kSignal ? Expression::Kind::kSignal : Expression::Kind::kDemon;
     e.index = index;
     return e;

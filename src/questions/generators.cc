@@ -19,8 +19,8 @@ std::vector<TemplateValue> variable_values(const Source& src, const std::string&
   if (n.is_string()) {
     const std::string& s = n.as_string()->get();
     if (s != "@sensors" && s != "@signals")
-      fail(src.at(n), fmt::format("{}: expected a list, \"@sensors\" or \"@signals\", got \"{}\"",
-                                  where, s));
+      fail(src.at(n),
+           fmt::format("{}: expected a list, \"@sensors\" or \"@signals\", got \"{}\"", where, s));
     for (std::size_t i = 0; i < spec.signals.size(); ++i)
       if (s == "@signals" || !spec.signals[i].derived())
         out.push_back({.name = var, .text = spec.signals[i].name});
@@ -30,8 +30,8 @@ std::vector<TemplateValue> variable_values(const Source& src, const std::string&
     return out;
   }
   if (!n.is_array())
-    fail(src.at(n), fmt::format("{}: expected a list, \"@sensors\" or \"@signals\", got {}",
-                                where, type_name(n)));
+    fail(src.at(n), fmt::format("{}: expected a list, \"@sensors\" or \"@signals\", got {}", where,
+                                type_name(n)));
   const toml::array& a = *n.as_array();
   if (a.empty()) fail(src.at(n), fmt::format("{}: the list is empty", where));
   for (const toml::node& e : a) {

@@ -19,14 +19,15 @@ namespace {
 
 using namespace questions_internal;  // NOLINT: this file is the loader
 
-// Calls fn(table, index) for each table of the array of tables `key`.
+// Calls fn(table, index) for each table of the array of tables `key`
+// (written [[path]]).
 template <typename Fn>
-void for_each_table(const TableReader& r, std::string_view key, Fn fn) {
+void for_each_table(const TableReader& r, std::string_view key, Fn fn, std::string_view path = {}) {
   const toml::node* n = r.find(key);
   if (n == nullptr) return;
   if (!n->is_array())
-    fail(r.source().at(*n),
-         fmt::format("{}: expected an array of tables ([[{}]]), got {}", key, key, type_name(*n)));
+    fail(r.source().at(*n), fmt::format("{}: expected an array of tables ([[{}]]), got {}", key,
+                                        path.empty() ? key : path, type_name(*n)));
   const toml::array& a = *n->as_array();
   for (std::size_t i = 0; i < a.size(); ++i) {
     const toml::node& e = *a.get(i);
@@ -73,9 +74,9 @@ void read_actions(const Source& src, const TableReader& root, HordeSpec* spec) {
 void read_engine(const Source& src, const TableReader& root, HordeSpec* spec) {
   const toml::table* t = section(root, "engine");
   if (t == nullptr) return;
-  TableReader r(src, *t, "[engine]",
-                {"precision", "divergence_threshold", "return_epsilon", "return_horizon",
-                 "online_returns"});
+  TableReader r(
+      src, *t, "[engine]",
+      {"precision", "divergence_threshold", "return_epsilon", "return_horizon", "online_returns"});
   EngineSpec& e = spec->engine;
   e.double_precision = r.choice("precision", {"float", "double"}, e.double_precision ? 1 : 0) == 1;
   e.divergence_threshold = r.number("divergence_threshold", e.divergence_threshold, true);
@@ -83,9 +84,8 @@ void read_engine(const Source& src, const TableReader& root, HordeSpec* spec) {
   e.return_epsilon = r.number("return_epsilon", e.return_epsilon);
   if (!(e.return_epsilon > 0 && e.return_epsilon < 1))
     r.fail_at("return_epsilon", "expected a number in (0, 1)");
-  e.return_horizon = static_cast<std::size_t>(
-      r.integer("return_horizon", static_cast<std::int64_t>(e.return_horizon), 0,
-                std::int64_t{1} << 40));
+  e.return_horizon = static_cast<std::size_t>(r.integer(
+      "return_horizon", static_cast<std::int64_t>(e.return_horizon), 0, std::int64_t{1} << 40));
   e.online_returns = r.boolean("online_returns", e.online_returns);
 }
 
@@ -119,14 +119,14 @@ void read_signals(const Source& src, const std::vector<const toml::table*>& tabl
   for (std::size_t i = 0; i < tables.size(); ++i) {
     SignalSpec& s = spec->signals[i];
     TableReader r(src, *tables[i], fmt::format("signal \"{}\"", s.name), kSignalKeys);
-    s.missing = r.choice("missing", {"skip", "hold"}, 0) == 1 ? MissingPolicy::kHold
-                                                               : MissingPolicy::kSkip;
+    s.missing =
+        r.choice("missing", {"skip", "hold"}, 0) == 1 ? MissingPolicy::kHold : MissingPolicy::kSkip;
     if (r.has("formula")) {
       if (r.has("sensor"))
         r.fail_at("sensor", "a signal is either a sensor or a formula, not both");
-      s.formula = read_expression(r, r.require("formula"), "formula", names,
-                                  Scope{.visible_signals = i, .demons = false,
-                                        .reader = "a signal's formula"});
+      s.formula = read_expression(
+          r, r.require("formula"), "formula", names,
+          Scope{.visible_signals = i, .demons = false, .reader = "a signal's formula"});
       continue;
     }
     s.sensor = r.opt_string("sensor").value_or(s.name);
@@ -181,17 +181,16 @@ TileCoderConfig read_tiles(const TableReader& r, const HordeSpec& spec, const st
   }
   c.num_tilings = static_cast<int>(r.require_integer("tilings", 1, 65536));
   c.layout = r.choice("layout", {"joint", "independent"}, 0) == 1 ? TilingLayout::kIndependent
-                                                                   : TilingLayout::kJoint;
-  c.backend = r.choice("backend", {"iht", "hashed"}, 0) == 1 ? TileBackend::kHashed
-                                                              : TileBackend::kIHT;
-  if (c.backend == TileBackend::kHashed && !r.has("memory"))
-    r.missing("memory");
+                                                                  : TilingLayout::kJoint;
+  c.backend =
+      r.choice("backend", {"iht", "hashed"}, 0) == 1 ? TileBackend::kHashed : TileBackend::kIHT;
+  if (c.backend == TileBackend::kHashed && !r.has("memory")) r.missing("memory");
   if (c.backend != TileBackend::kHashed && r.has("seed"))
     r.fail_at("seed", "a seed is for backend = \"hashed\" only");
   c.memory_size = static_cast<std::size_t>(
       r.integer("memory", 0, 0, static_cast<std::int64_t>(tiles3::IHT::kMaxSize)));
-  c.hash_seed = static_cast<std::uint64_t>(
-      r.integer("seed", 0, 0, std::numeric_limits<std::int64_t>::max()));
+  c.hash_seed =
+      static_cast<std::uint64_t>(r.integer("seed", 0, 0, std::numeric_limits<std::int64_t>::max()));
   Result<TileCoder> coder = TileCoder::create(c);
   if (!coder.ok()) {
     std::string msg = coder.status().message();
@@ -219,38 +218,42 @@ void read_feature_sets(const Source& src, const TableReader& root, HordeSpec* sp
     fs.config.num_inputs = spec->signals.size();
     if (!r.has("component"))
       r.fail_here("missing required key \"component\" (add [[feature_set.component]] tables)");
-    for_each_table(r, "component", [&](const toml::table& ct, std::size_t c) {
-      const std::string context = fmt::format("feature set \"{}\" component {}", fs.name, c);
-      const toml::node* type_node = ct.get("type");
-      if (type_node == nullptr)
-        fail(src.at(ct), context + ": missing required key \"type\" (tiles, bias or last_action)");
-      if (!type_node->is_string()) wrong_type(src, *type_node, context, "type", "a string");
-      const std::string type = type_node->as_string()->get();
-      const std::string name = fmt::format("{}[{}]", fs.name, c);
-      bool shared = false;
-      if (type == "tiles") {
-        TableReader cr(src, ct, context + " (tiles)",
-                       {"type", "inputs", "tilings", "layout", "backend", "memory", "seed",
-                        "shared"});
-        fs.config.components.emplace_back(read_tiles(cr, *spec, name));
-        shared = cr.boolean("shared", false);
-      } else if (type == "bias") {
-        TableReader cr(src, ct, context + " (bias)", {"type", "shared"});
-        fs.config.components.emplace_back(BiasConfig{.name = name});
-        shared = cr.boolean("shared", false);
-      } else if (type == "last_action") {
-        TableReader cr(src, ct, context + " (last_action)", {"type", "shared"});
-        fs.config.components.emplace_back(LastActionConfig{
-            .num_actions = static_cast<int>(spec->actions.size()), .name = name});
-        shared = cr.boolean("shared", false);
-      } else {
-        fail(src.at(*type_node),
-             fmt::format("{}: type: expected one of \"tiles\", \"bias\", \"last_action\", got "
-                         "\"{}\"",
-                         context, type));
-      }
-      fs.shared.push_back(shared);
-    });
+    for_each_table(
+        r, "component",
+        [&](const toml::table& ct, std::size_t c) {
+          const std::string context = fmt::format("feature set \"{}\" component {}", fs.name, c);
+          const toml::node* type_node = ct.get("type");
+          if (type_node == nullptr)
+            fail(src.at(ct),
+                 context + ": missing required key \"type\" (tiles, bias or last_action)");
+          if (!type_node->is_string()) wrong_type(src, *type_node, context, "type", "a string");
+          const std::string type = type_node->as_string()->get();
+          const std::string name = fmt::format("{}[{}]", fs.name, c);
+          bool shared = false;
+          if (type == "tiles") {
+            TableReader cr(
+                src, ct, context + " (tiles)",
+                {"type", "inputs", "tilings", "layout", "backend", "memory", "seed", "shared"});
+            fs.config.components.emplace_back(read_tiles(cr, *spec, name));
+            shared = cr.boolean("shared", false);
+          } else if (type == "bias") {
+            TableReader cr(src, ct, context + " (bias)", {"type", "shared"});
+            fs.config.components.emplace_back(BiasConfig{.name = name});
+            shared = cr.boolean("shared", false);
+          } else if (type == "last_action") {
+            TableReader cr(src, ct, context + " (last_action)", {"type", "shared"});
+            fs.config.components.emplace_back(LastActionConfig{
+                .num_actions = static_cast<int>(spec->actions.size()), .name = name});
+            shared = cr.boolean("shared", false);
+          } else {
+            fail(src.at(*type_node),
+                 fmt::format("{}: type: expected one of \"tiles\", \"bias\", \"last_action\", got "
+                             "\"{}\"",
+                             context, type));
+          }
+          fs.shared.push_back(shared);
+        },
+        "feature_set.component");
     if (fs.config.components.empty()) r.fail_here("expected at least one component");
     if (Result<FeatureSet> set = FeatureSet::create(fs.config); !set.ok())
       r.fail_here(set.status().message());
@@ -272,8 +275,8 @@ void for_each_action(const TableReader& r, std::string_view key, const HordeSpec
   }
 }
 
-void read_policies(const Source& src, const TableReader& root, const Names& names,
-                   HordeSpec* spec, std::vector<PendingGreedy>* greedy) {
+void read_policies(const Source& src, const TableReader& root, const Names& names, HordeSpec* spec,
+                   std::vector<PendingGreedy>* greedy) {
   const std::size_t n_actions = spec->actions.size();
   for_each_table(root, "policy", [&](const toml::table& t, std::size_t) {
     TableReader r(src, t, named_context("policy", t),
@@ -291,9 +294,10 @@ void read_policies(const Source& src, const TableReader& root, const Names& name
     for (std::string_view k : {"action", "probabilities", "weights", "uniform", "greedy"})
       forms += r.has(k) ? 1 : 0;
     if (forms != 1)
-      r.fail_here(fmt::format("give exactly one of action, probabilities, weights, uniform or "
-                              "greedy (found {})",
-                              forms));
+      r.fail_here(
+          fmt::format("give exactly one of action, probabilities, weights, uniform or "
+                      "greedy (found {})",
+                      forms));
     if (!r.has("greedy"))
       for (std::string_view k : {"epsilon", "temperature"})
         if (r.has(k)) r.fail_at(k, "only a greedy policy takes epsilon or temperature");
@@ -302,8 +306,7 @@ void read_policies(const Source& src, const TableReader& root, const Names& name
       const std::size_t i = spec->find_action(a);
       if (i == kNone)
         r.fail_at("action", fmt::format("unknown action \"{}\"{}; actions are: {}", a,
-                                        did_you_mean(a, spec->actions),
-                                        name_list(spec->actions)));
+                                        did_you_mean(a, spec->actions), name_list(spec->actions)));
       p.kind = PolicySpec::Kind::kFixed;
       p.probabilities.assign(n_actions, 0.0);
       p.probabilities[i] = 1.0;
@@ -332,35 +335,37 @@ void read_policies(const Source& src, const TableReader& root, const Names& name
       p.kind = PolicySpec::Kind::kFormula;
       p.weights.assign(n_actions, Expression::constant(0.0));
       bool any = false;
-      for_each_action(r, "weights", *spec,
-                      [&](std::size_t a, const toml::node& v, const std::string& what) {
-                        Expression e = read_expression(
-                            r, v, what, names,
-                            Scope{.visible_signals = spec->signals.size(), .demons = false,
-                                  .reader = "a policy's weight"});
-                        if (e.kind == Expression::Kind::kConstant && e.value < 0)
-                          fail(e.where, fmt::format("{}: {}: a weight must be >= 0, got {}",
-                                                    r.context(), what, e.value));
-                        any = any || e.kind != Expression::Kind::kConstant || e.value > 0;
-                        p.weights[a] = std::move(e);
-                      });
+      for_each_action(
+          r, "weights", *spec, [&](std::size_t a, const toml::node& v, const std::string& what) {
+            Expression e = read_expression(r, v, what, names,
+                                           Scope{.visible_signals = spec->signals.size(),
+                                                 .demons = false,
+                                                 .reader = "a policy's weight"});
+            if (e.kind == Expression::Kind::kConstant && e.value < 0)
+              fail(e.where, fmt::format("{}: {}: a weight must be >= 0, got {}", r.context(), what,
+                                        e.value));
+            any = any || e.kind != Expression::Kind::kConstant || e.value > 0;
+            p.weights[a] = std::move(e);
+          });
       if (!any) r.fail_at("weights", "every weight is 0: no action could be chosen");
     } else {
       const std::string demon = r.string("greedy");
       if (r.has("epsilon") && r.has("temperature"))
-        r.fail_at("temperature", "give epsilon (epsilon-greedy) or temperature (softmax), not both");
+        r.fail_at("temperature",
+                  "give epsilon (epsilon-greedy) or temperature (softmax), not both");
       p.kind = PolicySpec::Kind::kGreedy;
       if (r.has("epsilon")) {
         p.kind = PolicySpec::Kind::kEpsilonGreedy;
         p.epsilon = r.number("epsilon", 0.0);
-        if (!(p.epsilon >= 0 && p.epsilon <= 1)) r.fail_at("epsilon", "expected a number in [0, 1]");
+        if (!(p.epsilon >= 0 && p.epsilon <= 1))
+          r.fail_at("epsilon", "expected a number in [0, 1]");
       } else if (r.has("temperature")) {
         p.kind = PolicySpec::Kind::kSoftmax;
         p.temperature = r.number("temperature", 1.0);
         if (!(p.temperature > 0)) r.fail_at("temperature", "expected a number > 0");
       }
-      greedy->push_back({.policy = spec->policies.size(), .demon = demon,
-                         .where = r.where("greedy")});
+      greedy->push_back(
+          {.policy = spec->policies.size(), .demon = demon, .where = r.where("greedy")});
     }
     spec->policies.push_back(std::move(p));
   });

@@ -82,13 +82,14 @@ Status check_expression(const HordeSpec& spec, const Lookup& names, const Expres
             "{}: reads demon index {}, which it may not (demons here: {}, itself: {})", what,
             e.index, demons ? "allowed" : "not allowed", e.index == self ? "yes" : "no"));
       return Status::Ok();
-    case Expression::Kind::kFormula: break;
+    case Expression::Kind::kFormula:
+      break;
   }
   for (std::size_t s : e.signals)
     if (s >= visible_signals)
       return Status::InvalidArgument(
-          fmt::format("{}: signals lists index {}, but only the first {} signals may be read",
-                      what, s, visible_signals));
+          fmt::format("{}: signals lists index {}, but only the first {} signals may be read", what,
+                      s, visible_signals));
   for (std::size_t k : e.demons)
     if (!demon_ok(k))
       return Status::InvalidArgument(
@@ -117,8 +118,9 @@ Status check_learner(const DemonSpec& d, const std::string& where) {
   if (Status s = validate(d.learner); !s.ok()) return invalid(where, "learner: " + s.message());
   const LearnerInfo* info = find_learner(d.learner.algorithm);
   if (info->name == "sarsa")
-    return invalid(where, "learner \"sarsa\" learns from A_{t+1}, which a horde does not know "
-                          "when it learns; use expected-sarsa or greedy-gq");
+    return invalid(where,
+                   "learner \"sarsa\" learns from A_{t+1}, which a horde does not know "
+                   "when it learns; use expected-sarsa or greedy-gq");
   if (d.kind == DemonSpec::Kind::kControl) {
     if (!info->control || info->name == "gq")
       return invalid(where, fmt::format("learner \"{}\" cannot learn a control demon (a control "
@@ -151,7 +153,8 @@ Status check_policies(const HordeSpec& spec, const Lookup& names) {
                                             p.probabilities.size(), n_actions));
         double sum = 0.0;
         for (double x : p.probabilities) {
-          if (!(x >= 0 && x <= 1)) return invalid(where, fmt::format("probability {} is not in [0, 1]", x));
+          if (!(x >= 0 && x <= 1))
+            return invalid(where, fmt::format("probability {} is not in [0, 1]", x));
           sum += x;
         }
         if (std::abs(sum - 1.0) > 1e-9)
@@ -160,8 +163,8 @@ Status check_policies(const HordeSpec& spec, const Lookup& names) {
       }
       case PolicySpec::Kind::kFormula:
         if (p.weights.size() != n_actions)
-          return invalid(where, fmt::format("has {} weights for {} actions", p.weights.size(),
-                                            n_actions));
+          return invalid(where,
+                         fmt::format("has {} weights for {} actions", p.weights.size(), n_actions));
         for (std::size_t a = 0; a < n_actions; ++a)
           if (Status s = check_expression(spec, names, p.weights[a],
                                           fmt::format("weight of \"{}\"", spec.actions[a]),
@@ -231,11 +234,13 @@ Status check_demons(const HordeSpec& spec, const Lookup& names) {
     }
     for (std::size_t k : d.depends_on)
       if (k >= n || k == i)
-        return invalid(where, fmt::format("depends_on lists {}, which is out of range or itself", k));
+        return invalid(where,
+                       fmt::format("depends_on lists {}, which is out of range or itself", k));
   }
   if (spec.demon_order.size() != n)
-    return Status::InvalidArgument(fmt::format(
-        "demon_order has {} entries for {} demons (see fill_dependencies)", spec.demon_order.size(), n));
+    return Status::InvalidArgument(
+        fmt::format("demon_order has {} entries for {} demons (see fill_dependencies)",
+                    spec.demon_order.size(), n));
   std::vector<std::size_t> position(n, kNone);
   for (std::size_t p = 0; p < n; ++p) {
     const std::size_t k = spec.demon_order[p];
@@ -246,20 +251,26 @@ Status check_demons(const HordeSpec& spec, const Lookup& names) {
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k : spec.demons[i].depends_on)
       if (position[k] > position[i])
-        return Status::InvalidArgument(fmt::format(
-            "demon_order puts demon \"{}\" before demon \"{}\", which it depends on",
-            spec.demons[i].name, spec.demons[k].name));
+        return Status::InvalidArgument(
+            fmt::format("demon_order puts demon \"{}\" before demon \"{}\", which it depends on",
+                        spec.demons[i].name, spec.demons[k].name));
   return Status::Ok();
 }
 
 }  // namespace
 
-std::size_t HordeSpec::find_signal(std::string_view name) const { return find_by_name(signals, name); }
-std::size_t HordeSpec::find_policy(std::string_view name) const { return find_by_name(policies, name); }
+std::size_t HordeSpec::find_signal(std::string_view name) const {
+  return find_by_name(signals, name);
+}
+std::size_t HordeSpec::find_policy(std::string_view name) const {
+  return find_by_name(policies, name);
+}
 std::size_t HordeSpec::find_feature_set(std::string_view name) const {
   return find_by_name(feature_sets, name);
 }
-std::size_t HordeSpec::find_demon(std::string_view name) const { return find_by_name(demons, name); }
+std::size_t HordeSpec::find_demon(std::string_view name) const {
+  return find_by_name(demons, name);
+}
 std::size_t HordeSpec::find_action(std::string_view name) const {
   for (std::size_t i = 0; i < actions.size(); ++i)
     if (actions[i] == name) return i;
@@ -321,7 +332,8 @@ Status validate(const HordeSpec& spec) {
     return Status::InvalidArgument(fmt::format("time_step {} is not > 0", spec.time_step));
   if (spec.actions.empty()) return Status::InvalidArgument("there are no actions");
   for (std::size_t a = 0; a < spec.actions.size(); ++a) {
-    if (spec.actions[a].empty()) return Status::InvalidArgument(fmt::format("action {} has no name", a));
+    if (spec.actions[a].empty())
+      return Status::InvalidArgument(fmt::format("action {} has no name", a));
     if (spec.find_action(spec.actions[a]) != a)
       return Status::InvalidArgument(fmt::format("action \"{}\" is named twice", spec.actions[a]));
   }

@@ -9,6 +9,8 @@
 #ifndef HORDE_SRC_QUESTIONS_LOADER_H_
 #define HORDE_SRC_QUESTIONS_LOADER_H_
 
+#include <toml++/toml.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
@@ -19,8 +21,6 @@
 #include <unordered_map>
 #include <utility>
 #include <vector>
-
-#include <toml++/toml.h>
 
 #include "horde/questions/horde_spec.h"
 
@@ -146,11 +146,9 @@ class TableReader {
   TableReader(const Source& src, const toml::table& table, std::string context,
               std::span<const std::string_view> allowed, const Bindings* bindings = nullptr);
   TableReader(const Source& src, const toml::table& table, std::string context,
-              std::initializer_list<std::string_view> allowed,
-              const Bindings* bindings = nullptr)
+              std::initializer_list<std::string_view> allowed, const Bindings* bindings = nullptr)
       : TableReader(src, table, std::move(context),
-                    std::span<const std::string_view>(allowed.begin(), allowed.size()),
-                    bindings) {}
+                    std::span<const std::string_view>(allowed.begin(), allowed.size()), bindings) {}
 
   const Source& source() const { return src_; }
   const toml::table& table() const { return table_; }
@@ -257,10 +255,10 @@ struct DemonSource {
   const toml::table* table = nullptr;
   bool control = false;
   std::optional<Bindings> bindings = {};
-  std::string name = {};       // resolved in the first pass
+  std::string name = {};           // resolved in the first pass
   SourceLocation where = {};       // the table (the template's, when generated)
   SourceLocation name_where = {};  // its name's value
-  std::string context() const;  // `demon "x"`, `control demon "x" (generated with ...)`
+  std::string context() const;     // `demon "x"`, `control demon "x" (generated with ...)`
 };
 
 // The demons one [[generate]] table makes, in expansion order (the first

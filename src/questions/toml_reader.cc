@@ -45,9 +45,8 @@ Source::Source(std::string file, std::string_view text) : file_(std::move(file))
 }
 
 SourceLocation Source::at(const toml::source_position& p) const {
-  return SourceLocation{.file = file_,
-                        .line = static_cast<int>(p.line),
-                        .column = static_cast<int>(p.column)};
+  return SourceLocation{
+      .file = file_, .line = static_cast<int>(p.line), .column = static_cast<int>(p.column)};
 }
 
 std::string_view Source::raw(const toml::node& n) const {
@@ -91,16 +90,26 @@ std::string named_context(std::string_view kind, const toml::table& t) {
 
 std::string type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::date: return "a date";
-    case toml::node_type::time: return "a time";
-    case toml::node_type::date_time: return "a date-time";
-    case toml::node_type::none: break;
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a float";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::date:
+      return "a date";
+    case toml::node_type::time:
+      return "a time";
+    case toml::node_type::date_time:
+      return "a date-time";
+    case toml::node_type::none:
+      break;
   }
   return "nothing";
 }
@@ -295,13 +304,13 @@ std::int64_t TableReader::require_integer(std::string_view key, std::int64_t lo,
     wrong_type(src_, n, context_, key, "an integer");
   }
   if (v < lo || v > hi)
-    fail(src_.at(n), fmt::format("{}: {}: expected an integer in [{}, {}], got {}", context_, key,
-                                 lo, hi, v));
+    fail(src_.at(n),
+         fmt::format("{}: {}: expected an integer in [{}, {}], got {}", context_, key, lo, hi, v));
   return v;
 }
 
-std::int64_t TableReader::integer(std::string_view key, std::int64_t default_value,
-                                  std::int64_t lo, std::int64_t hi) const {
+std::int64_t TableReader::integer(std::string_view key, std::int64_t default_value, std::int64_t lo,
+                                  std::int64_t hi) const {
   return has(key) ? require_integer(key, lo, hi) : default_value;
 }
 

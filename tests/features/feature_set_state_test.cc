@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <random>
 #include <string>
@@ -132,6 +133,14 @@ FeatureSetConfig Config() {
   return cfg;
 }
 
+// The IHT of component c. REQUIRES: c is an IHT-backed tile coder.
+const tiles3::IHT& IhtOf(const FeatureSet& fs, std::size_t c) {
+  const TileCoder* coder = fs.tile_coder(c);
+  const tiles3::IHT* iht = coder != nullptr ? coder->iht() : nullptr;
+  if (iht == nullptr) std::abort();
+  return *iht;
+}
+
 FeatureSet Make(const FeatureSetConfig& c) {
   Result<FeatureSet> r = FeatureSet::create(c);
   EXPECT_TRUE(r.ok()) << r.status().message();
@@ -179,8 +188,8 @@ TEST(FeatureSetStateTest, RestoredSetGivesTheSameIndicesForOldAndNewReadings) {
     old.push_back(RandomReading(rng, i % 7 == 3));
     Compute(a, old.back(), i % 5 == 4 ? 7 : i % 3);  // 7: an invalid action
   }
-  ASSERT_TRUE(a.tile_coder(2)->iht()->full());
-  ASSERT_GT(a.tile_coder(2)->iht()->overfull_count(), 0u);
+  ASSERT_TRUE(IhtOf(a, 2).full());
+  ASSERT_GT(IhtOf(a, 2).overfull_count(), 0u);
   ASSERT_GT(a.diagnostics().non_finite_inputs, 0u);
   ASSERT_GT(a.diagnostics().invalid_actions, 0u);
 
@@ -195,9 +204,8 @@ TEST(FeatureSetStateTest, RestoredSetGivesTheSameIndicesForOldAndNewReadings) {
   ASSERT_TRUE(loader.status().ok()) << loader.status().message();
   ExpectSameDiagnostics(a.diagnostics(), b.diagnostics());
   for (std::size_t comp : {0u, 2u}) {
-    EXPECT_EQ(b.tile_coder(comp)->iht()->count(), a.tile_coder(comp)->iht()->count());
-    EXPECT_EQ(b.tile_coder(comp)->iht()->overfull_count(),
-              a.tile_coder(comp)->iht()->overfull_count());
+    EXPECT_EQ(IhtOf(b, comp).count(), IhtOf(a, comp).count());
+    EXPECT_EQ(IhtOf(b, comp).overfull_count(), IhtOf(a, comp).overfull_count());
   }
 
   // A fresh set without the state numbers new tiles from 0: the sequence

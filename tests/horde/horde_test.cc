@@ -349,7 +349,7 @@ TEST(HordeEngine, ActionValueAndControlDemonsWithDependencies) {
   }
   // The control demon's value is the max of its action values.
   std::vector<double> probs(3);
-  h1->behaviour(probs);
+  ASSERT_TRUE(h1->behaviour(probs));
   EXPECT_DOUBLE_EQ(probs[0], 1.0 / 3);
 }
 

@@ -150,25 +150,28 @@ TEST_P(OnlineReturnStateTest, RestoredMidStreamContinuesWithIdenticalReturnsAndS
     }
     // The stream reaches the horizon, and (off-policy) excludes or clips.
     EXPECT_GT(a.stats(0).dropped, 0u);
-    if (GetParam().off_policy == OffPolicyReturn::kMatchedOnly)
+    if (GetParam().off_policy == OffPolicyReturn::kMatchedOnly) {
       EXPECT_GT(a.stats(0).excluded, 0u);
-    if (GetParam().off_policy == OffPolicyReturn::kImportanceSampled)
+    }
+    if (GetParam().off_policy == OffPolicyReturn::kImportanceSampled) {
       EXPECT_GT(a.stats(0).clipped, 0u);
+    }
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AllModes, OnlineReturnStateTest,
-    ::testing::Values(Mode{OffPolicyReturn::kOnPolicy, false},
-                      Mode{OffPolicyReturn::kMatchedOnly, false},
-                      Mode{OffPolicyReturn::kMatchedOnly, true},
-                      Mode{OffPolicyReturn::kImportanceSampled, false},
-                      Mode{OffPolicyReturn::kImportanceSampled, true}),
-    [](const ::testing::TestParamInfo<Mode>& p) {
-      const char* m[] = {"OnPolicy", "MatchedOnly", "ImportanceSampled"};
-      return std::string(m[static_cast<int>(p.param.off_policy)]) +
-             (p.param.action_values ? "ActionValues" : "StateValues");
-    });
+std::string ModeName(const ::testing::TestParamInfo<Mode>& info) {
+  const char* const names[] = {"OnPolicy", "MatchedOnly", "ImportanceSampled"};
+  return std::string(names[static_cast<int>(info.param.off_policy)]) +
+         (info.param.action_values ? "ActionValues" : "StateValues");
+}
+
+INSTANTIATE_TEST_SUITE_P(AllModes, OnlineReturnStateTest,
+                         ::testing::Values(Mode{OffPolicyReturn::kOnPolicy, false},
+                                           Mode{OffPolicyReturn::kMatchedOnly, false},
+                                           Mode{OffPolicyReturn::kMatchedOnly, true},
+                                           Mode{OffPolicyReturn::kImportanceSampled, false},
+                                           Mode{OffPolicyReturn::kImportanceSampled, true}),
+                         ModeName);
 
 // Without its state (a fresh object fed the rest of the stream) the returns
 // differ: the test above would catch state that was not restored.

@@ -228,8 +228,10 @@ Resumed ResumePrediction(const LearnerSpec& spec, const std::string& tag, unsign
 }
 
 // Random control steps: phi(s, a) random and sparse for kActions actions,
-// episodes that end at random (sometimes with no next state at all), a
-// random behaviour action and probability, a random target distribution.
+// episodes that end at random (sometimes with no next state at all), an
+// epsilon-greedy behaviour (greedy in the given learner's weights with
+// probability 0.6, so that the greedy learners' traces live for a while) with
+// a random probability b_t, a random target distribution.
 class RandomControlSteps {
  public:
   explicit RandomControlSteps(unsigned seed) : rng_(seed) {
@@ -237,13 +239,14 @@ class RandomControlSteps {
       for (SparseVector& v : state) v = SparseVector(kFeatures);
   }
 
-  const ActionTransition& next() {
+  template <typename Real>
+  const ActionTransition& next(const ControlLearner<Real>* behaviour) {
     const double gamma_t = first_ ? 0.0 : t_.gamma_tp1;
     first_ = false;
     if (gamma_t == 0.0) Fill(cur_);
     Fill(1 - cur_);
     t_.phi_t = views_[cur_];
-    t_.a_t = Action();
+    t_.a_t = U(0, 1) < 0.6 ? behaviour->greedy_action(t_.phi_t) : Action();
     t_.b_t = U(0.2, 1.0);
     t_.pi_t = U(0, 1) < 0.1 ? 0.0 : U(0, 1);
     const bool end = U(0, 1) < 0.1;
@@ -311,7 +314,7 @@ Resumed ResumeControl(const LearnerSpec& spec, const std::string& tag, unsigned 
   RandomControlSteps steps(seed);
   const ActionTransition* last = nullptr;  // valid until the next step
   for (std::size_t s = 0; s < kSteps; ++s) {
-    const ActionTransition& t = steps.next();
+    const ActionTransition& t = steps.next(&a);
     a.update(t, steps.cumulant, steps.terminal);
     last = &t;
   }
@@ -327,7 +330,7 @@ Resumed ResumeControl(const LearnerSpec& spec, const std::string& tag, unsigned 
   }
   std::array<double, kActions> qa{}, qb{};
   for (std::size_t s = 0; s < kSteps && r.same; ++s) {
-    const ActionTransition& t = steps.next();
+    const ActionTransition& t = steps.next(&a);
     a.action_values(t.phi_t, qa);
     b.action_values(t.phi_t, qb);
     if (!SameBits<double>(qa, qb)) {
@@ -401,17 +404,17 @@ TEST_P(LearnerStateTest, ResumesBitIdenticalFromACheckpointFile) {
 // the arrays a learner visits (the loaded learner keeps its fresh value
 // there) makes the resumed run differ, or the load fail, on at least one of
 // a few streams. The only exceptions are counters and caches that no update
-// reads (the trace's eviction count, PTD's renormalisation count) and pieces
-// that a short stream need not reach (TDRC's epochs, which change only after
-// about 17,000 steps here and are tested below with a fast decay).
+// reads (the trace's eviction count, PTD's renormalisation count, and PTD's
+// h_term_max, which only max_abs_touched reads, and only when a row outside
+// x, x' and z has the largest weight) and pieces that a short stream need not
+// reach (TDRC's epochs, which change only after about 17,000 steps here and
+// are tested below with a fast decay).
 TEST_P(LearnerStateTest, LeavingOutAnyPieceOfStateChangesTheResult) {
   const Case& c = GetParam();
   const Resumed full = Resume(c, "", 1);
   ASSERT_TRUE(full.load.ok()) << full.load.message();
   const std::set<std::string> may_not_matter = {"renormalisations", "h_epoch", "epoch_now",
-                                                "last_epoch_scale"};
-  // (h_term_max only feeds max_abs_touched, which is compared right after
-  // loading, so it is detected like the rest.)
+                                                "last_epoch_scale", "h_term_max"};
   for (const std::string& name : full.names) {
     if (may_not_matter.count(name) != 0) continue;
     bool detected = false;

@@ -61,10 +61,9 @@ std::string At(const std::string& text, std::string_view needle, std::size_t off
   p += offset;
   const std::size_t line_start = text.rfind('\n', p == 0 ? 0 : p - 1);
   const std::size_t column = line_start == std::string::npos || p == 0 ? p + 1 : p - line_start;
-  const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(),
-                                                                   text.begin() +
-                                                                       static_cast<std::ptrdiff_t>(p),
-                                                                   '\n'));
+  const std::size_t line =
+      1 + static_cast<std::size_t>(
+              std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(p), '\n'));
   return "t.toml:" + std::to_string(line) + ":" + std::to_string(column) + ": ";
 }
 
@@ -99,8 +98,9 @@ TEST(HordeFileErrors, TomlSyntaxErrorHasTomlPlusPlusPosition) {
 
 TEST(HordeFileErrors, UnknownTopLevelKey) {
   const std::string text = kHeader + "\n[[demons]]\nname = \"d\"\n";
-  ExpectError(text, At(text, "[[demons]]", 2),
-              {"unknown key \"demons\" in the horde file", "did you mean \"demon\"", "expected one of"});
+  ExpectError(
+      text, At(text, "[[demons]]", 2),
+      {"unknown key \"demons\" in the horde file", "did you mean \"demon\"", "expected one of"});
 }
 
 TEST(HordeFileErrors, UnknownKeyInADemon) {
@@ -134,13 +134,13 @@ TEST(HordeFileErrors, UnknownKeyInEngineClockSignalPolicyComponentLearnerTrace) 
                 {"unknown key \"tilling\" in feature set \"f\" component 0 (tiles)", "tilings"});
   }
   {
-    const std::string text =
-        kHeader + Demon("d", "", "{ algorithm = \"td\", alpah = 0.1 }");
+    const std::string text = kHeader + Demon("d", "", "{ algorithm = \"td\", alpah = 0.1 }");
     ExpectError(text, At(text, "alpah"), {"unknown key \"alpah\" in demon \"d\" learner", "alpha"});
   }
   {
-    const std::string text = kHeader + Demon("d", "", "{ algorithm = \"td\", alpha = 0.1, "
-                                                      "trace = { kind = \"dense\", size = 3 } }");
+    const std::string text = kHeader + Demon("d", "",
+                                             "{ algorithm = \"td\", alpha = 0.1, "
+                                             "trace = { kind = \"dense\", size = 3 } }");
     ExpectError(text, At(text, "size"), {"unknown key \"size\"", "trace", "max_entries"});
   }
 }
@@ -148,7 +148,8 @@ TEST(HordeFileErrors, UnknownKeyInEngineClockSignalPolicyComponentLearnerTrace) 
 TEST(HordeFileErrors, WrongTypes) {
   {
     const std::string text = kHeader + Demon("d", "gamma = [0.9]\n");
-    ExpectError(text, At(text, "[0.9]"), {"demon \"d\": gamma: expected a number or a string, got an array"});
+    ExpectError(text, At(text, "[0.9]"),
+                {"demon \"d\": gamma: expected a number or a string, got an array"});
   }
   {
     const std::string text = "[actions]\nnames = \"a\"\n";
@@ -175,7 +176,8 @@ TEST(HordeFileErrors, WrongTypes) {
   }
   {
     const std::string text = "[actions]\nnames = [\"a\"]\n[demon]\nname = \"d\"\n";
-    ExpectError(text, At(text, "[demon]"), {"demon: expected an array of tables ([[demon]]), got a table"});
+    ExpectError(text, At(text, "[demon]"),
+                {"demon: expected an array of tables ([[demon]]), got a table"});
   }
 }
 
@@ -213,21 +215,26 @@ TEST(HordeFileErrors, UnknownPolicyFeatureSetActionDemonLearner) {
   }
   {
     const std::string text = kHeader + "[[policy]]\nname = \"p\"\naction = \"c\"\n";
-    ExpectError(text, At(text, "\"c\""), {"policy \"p\": action: unknown action \"c\"", "actions are: \"a\", \"b\""});
+    ExpectError(text, At(text, "\"c\""),
+                {"policy \"p\": action: unknown action \"c\"", "actions are: \"a\", \"b\""});
   }
   {
     const std::string text =
         kHeader + "[[policy]]\nname = \"p\"\nprobabilities = { a = 0.5, bb = 0.5 }\n";
-    ExpectError(text, At(text, "bb"), {"probabilities: unknown action \"bb\"", "did you mean \"b\""});
+    ExpectError(text, At(text, "bb"),
+                {"probabilities: unknown action \"bb\"", "did you mean \"b\""});
   }
   {
-    const std::string text = kHeader + "[[policy]]\nname = \"p\"\ngreedy = \"nobody\"\n" + Demon("d");
-    ExpectError(text, At(text, "\"nobody\""), {"policy \"p\": greedy: unknown demon \"nobody\"", "\"d\""});
+    const std::string text =
+        kHeader + "[[policy]]\nname = \"p\"\ngreedy = \"nobody\"\n" + Demon("d");
+    ExpectError(text, At(text, "\"nobody\""),
+                {"policy \"p\": greedy: unknown demon \"nobody\"", "\"d\""});
   }
   {
     const std::string text = kHeader + Demon("d", "", "{ algorithm = \"gtdd\", alpha = 0.1 }");
     ExpectError(text, At(text, "\"gtdd\""),
-                {"learner: algorithm: unknown learner \"gtdd\"", "did you mean \"gtd\"", "\"td\", \"gtd\""});
+                {"learner: algorithm: unknown learner \"gtdd\"", "did you mean \"gtd\"",
+                 "\"td\", \"gtd\""});
   }
   {
     const std::string text = "[actions]\nnames = [\"a\"]\n[behaviour]\npolicy = \"p\"\n";
@@ -238,7 +245,8 @@ TEST(HordeFileErrors, UnknownPolicyFeatureSetActionDemonLearner) {
 TEST(HordeFileErrors, BadLearnerParameterIsAtTheParameter) {
   const std::string text = kHeader + Demon("d", "", "{ algorithm = \"gtd\", alpha = -0.1 }");
   ExpectError(text, At(text, "-0.1"), {"learner: alpha: parameter alpha = -0.1 is out of range"});
-  const std::string eta = kHeader + Demon("d", "", "{ algorithm = \"etdb\", alpha = 0.1, beta = 2 }");
+  const std::string eta =
+      kHeader + Demon("d", "", "{ algorithm = \"etdb\", alpha = 0.1, beta = 2 }");
   ExpectError(eta, At(eta, "2 }"), {"beta: parameter beta = 2 is out of range", "[0, 1]"});
   const std::string missing = kHeader + Demon("d", "", "{ algorithm = \"gtd\", alpha_h = 0.1 }");
   ExpectError(missing, At(missing, "{ algorithm = \"gtd\""),
@@ -246,16 +254,20 @@ TEST(HordeFileErrors, BadLearnerParameterIsAtTheParameter) {
 }
 
 TEST(HordeFileErrors, ALearnerParameterTheLearnerDoesNotRead) {
-  const std::string text = kHeader + Demon("d", "", "{ algorithm = \"td\", alpha = 0.1, alpha_h = 0.01 }");
+  const std::string text =
+      kHeader + Demon("d", "", "{ algorithm = \"td\", alpha = 0.1, alpha_h = 0.01 }");
   ExpectError(text, At(text, "0.01"),
               {"learner: alpha_h: learner \"td\" does not read alpha_h; it reads: alpha"});
   const std::string eta = kHeader + Demon("d", "", "{ algorithm = \"td\", alpha = 0.1, eta = 2 }");
-  ExpectError(eta, At(eta, "2 }"), {"eta: eta sets alpha_h = eta * alpha", "does not read alpha_h"});
+  ExpectError(eta, At(eta, "2 }"),
+              {"eta: eta sets alpha_h = eta * alpha", "does not read alpha_h"});
   const std::string both =
       kHeader + Demon("d", "", "{ algorithm = \"gtd\", alpha = 0.1, alpha_h = 0.1, eta = 2 }");
   ExpectError(both, At(both, "2 }"), {"eta: give alpha_h or eta"});
-  const std::string abtd = kHeader + Demon("d", "", "{ algorithm = \"abtd\", alpha = 0.1, beta = 0.5 }");
-  ExpectError(abtd, At(abtd, "0.5 }"), {"does not read beta; it reads: alpha, zeta, psi0, psi_max"});
+  const std::string abtd =
+      kHeader + Demon("d", "", "{ algorithm = \"abtd\", alpha = 0.1, beta = 0.5 }");
+  ExpectError(abtd, At(abtd, "0.5 }"),
+              {"does not read beta; it reads: alpha, zeta, psi0, psi_max"});
 }
 
 TEST(HordeFileErrors, DependencyCycleOfTwoDemons) {
@@ -295,19 +307,20 @@ TEST(HordeFileErrors, ADemonMayNotReadItself) {
 }
 
 TEST(HordeFileErrors, ADemonMayNotFollowAGreedyPolicyOfItself) {
-  std::string text = kHeader + "[[policy]]\nname = \"g\"\ngreedy = \"d\"\n" +
-                     Demon("d", "values = \"action\"\n",
-                           "{ algorithm = \"gq\", alpha = 0.1, alpha_h = 0.01 }");
+  std::string text =
+      kHeader + "[[policy]]\nname = \"g\"\ngreedy = \"d\"\n" +
+      Demon("d", "values = \"action\"\n", "{ algorithm = \"gq\", alpha = 0.1, alpha_h = 0.01 }");
   text.replace(text.find("policy = \"pa\"\nfeatures"), 13, "policy = \"g\"");
-  ExpectError(text, At(text, "\"g\"\nfeatures"),
-              {"demon \"d\": policy: policy \"g\" is greedy in this demon's own values",
-               "[[control]]"});
+  ExpectError(
+      text, At(text, "\"g\"\nfeatures"),
+      {"demon \"d\": policy: policy \"g\" is greedy in this demon's own values", "[[control]]"});
 }
 
 TEST(HordeFileErrors, FormulaSyntaxErrorIsAtMuParsersPosition) {
   const std::string text = kHeader + Demon("d", "gamma = \"0.9 * (x < )\"\n");
   // muParser: "Unexpected parenthesis" at the ')' (position 11 of the text).
-  ExpectError(text, At(text, ")\"\n"), {"demon \"d\": gamma: formula \"0.9 * (x < )\"", "parenthesis"});
+  ExpectError(text, At(text, ")\"\n"),
+              {"demon \"d\": gamma: formula \"0.9 * (x < )\"", "parenthesis"});
   const std::string open = kHeader + Demon("d", "cumulant = \"(x + 1\"\n");
   ExpectError(open, At(open, "(x + 1\"", 6), {"cumulant: formula \"(x + 1\"", "parenthesis"});
   const std::string assign = kHeader + Demon("d", "cumulant = \"x = 1\"\n");
@@ -320,12 +333,14 @@ TEST(HordeFileErrors, ASignalFormulaMayReadOnlyEarlierSignals) {
   std::string text = kHeader;
   text.replace(text.find("[[signal]]\nname = \"x\""), 0,
                "[[signal]]\nname = \"w\"\nformula = \"2 * y\"\n");
-  ExpectError(text, At(text, "y\"\n"),
-              {"signal \"w\": formula: signal \"y\" is defined after this one",
-               "only earlier signals"});
-  const std::string demon = kHeader + "[[signal]]\nname = \"v\"\nformula = \"d + 1\"\n" + Demon("d");
-  ExpectError(demon, At(demon, "d + 1"), {"signal \"v\": formula: a signal's formula may read only "
-                                          "signals, not demon \"d\""});
+  ExpectError(
+      text, At(text, "y\"\n"),
+      {"signal \"w\": formula: signal \"y\" is defined after this one", "only earlier signals"});
+  const std::string demon =
+      kHeader + "[[signal]]\nname = \"v\"\nformula = \"d + 1\"\n" + Demon("d");
+  ExpectError(demon, At(demon, "d + 1"),
+              {"signal \"v\": formula: a signal's formula may read only "
+               "signals, not demon \"d\""});
   const std::string both = kHeader + "[[signal]]\nname = \"v\"\nsensor = \"v\"\nformula = \"x\"\n";
   ExpectError(both, At(both, "\"v\"\nformula"), {"either a sensor or a formula"});
 }
@@ -333,7 +348,8 @@ TEST(HordeFileErrors, ASignalFormulaMayReadOnlyEarlierSignals) {
 TEST(HordeFileErrors, PolicyWeightsMayReadOnlySignals) {
   const std::string text =
       kHeader + "[[policy]]\nname = \"p\"\nweights = { a = \"x > 0.5\", b = \"d\" }\n" + Demon("d");
-  ExpectError(text, At(text, "d\" }"), {"policy \"p\": weights.b: a policy's weight may read only signals"});
+  ExpectError(text, At(text, "d\" }"),
+              {"policy \"p\": weights.b: a policy's weight may read only signals"});
   const std::string neg = kHeader + "[[policy]]\nname = \"p\"\nweights = { a = -1 }\n";
   ExpectError(neg, At(neg, "-1"), {"weights.a: a weight must be >= 0"});
   const std::string zero = kHeader + "[[policy]]\nname = \"p\"\nweights = { a = 0 }\n";
@@ -343,24 +359,29 @@ TEST(HordeFileErrors, PolicyWeightsMayReadOnlySignals) {
 TEST(HordeFileErrors, DuplicateNames) {
   {
     const std::string text = kHeader + "[[signal]]\nname = \"x\"\n";
-    ExpectError(text, At(text, "\"x\"\n", 0, 1), {"signal \"x\": name: signal \"x\" is already defined at t.toml:4:1"});
+    ExpectError(text, At(text, "\"x\"\n", 0, 1),
+                {"signal \"x\": name: signal \"x\" is already defined at t.toml:4:1"});
   }
   {
     const std::string text = kHeader + Demon("d") + Demon("d");
     ExpectError(text, At(text, "\"d\"\npolicy", 0, 1),
-                {"demon \"d\": name: demon \"d\" is already defined at " + At(text, "\"d\"\npolicy").substr(0, At(text, "\"d\"\npolicy").size() - 2)});
+                {"demon \"d\": name: demon \"d\" is already defined at " +
+                 At(text, "\"d\"\npolicy").substr(0, At(text, "\"d\"\npolicy").size() - 2)});
   }
   {
     const std::string text = kHeader + Demon("y");
-    ExpectError(text, At(text, "\"y\"\npolicy"), {"demon \"y\": name: \"y\" already names a signal"});
+    ExpectError(text, At(text, "\"y\"\npolicy"),
+                {"demon \"y\": name: \"y\" already names a signal"});
   }
   {
     const std::string text = kHeader + "[[policy]]\nname = \"pa\"\nuniform = true\n";
     ExpectError(text, At(text, "\"pa\"", 0, 1), {"policy \"pa\" is already defined"});
   }
   {
-    std::string text = kHeader + "[[feature_set]]\nname = \"f\"\n[[feature_set.component]]\ntype = \"bias\"\n";
-    ExpectError(text, At(text, "\"f\"\n[[feature_set.component]]"), {"feature set \"f\" is already defined"});
+    std::string text =
+        kHeader + "[[feature_set]]\nname = \"f\"\n[[feature_set.component]]\ntype = \"bias\"\n";
+    ExpectError(text, At(text, "\"f\"\n[[feature_set.component]]"),
+                {"feature set \"f\" is already defined"});
   }
   {
     const std::string text = "[actions]\nnames = [\"a\", \"b\", \"a\"]\n";
@@ -368,14 +389,16 @@ TEST(HordeFileErrors, DuplicateNames) {
   }
   {
     const std::string text = kHeader + "[[signal]]\nname = \"z\"\nsensor = \"x\"\n";
-    ExpectError(text, At(text, "\"x\"\n", 0, 1), {"sensor channel \"x\" is already read by signal \"x\""});
+    ExpectError(text, At(text, "\"x\"\n", 0, 1),
+                {"sensor channel \"x\" is already read by signal \"x\""});
   }
 }
 
 TEST(HordeFileErrors, NamesMustBeIdentifiers) {
   {
     const std::string text = kHeader + "[[signal]]\nname = \"ir-front\"\n";
-    ExpectError(text, At(text, "\"ir-front\""), {"signal \"ir-front\": name: \"ir-front\" is not a valid name"});
+    ExpectError(text, At(text, "\"ir-front\""),
+                {"signal \"ir-front\": name: \"ir-front\" is not a valid name"});
   }
   {
     const std::string text = kHeader + Demon("1d");
@@ -390,7 +413,8 @@ TEST(HordeFileErrors, NamesMustBeIdentifiers) {
 TEST(HordeFileErrors, ProbabilitiesMustSumToOne) {
   const std::string text =
       kHeader + "[[policy]]\nname = \"p\"\nprobabilities = { a = 0.5, b = 0.4 }\n";
-  ExpectError(text, At(text, "{ a = 0.5"), {"policy \"p\": probabilities: the probabilities sum to 0.9, not 1"});
+  ExpectError(text, At(text, "{ a = 0.5"),
+              {"policy \"p\": probabilities: the probabilities sum to 0.9, not 1"});
   const std::string range = kHeader + "[[policy]]\nname = \"p\"\nprobabilities = { a = 1.5 }\n";
   ExpectError(range, At(range, "1.5"), {"probabilities.a: expected a probability in [0, 1]"});
   const std::string forms = kHeader + "[[policy]]\nname = \"p\"\naction = \"a\"\nuniform = true\n";
@@ -409,25 +433,30 @@ TEST(HordeFileErrors, AGreedyPolicyNeedsAnActionValueDemon) {
   ExpectError(both, At(both, "temperature = 1", 14),
               {"give epsilon (epsilon-greedy) or temperature (softmax), not both"});
   const std::string temp = kHeader + "[[policy]]\nname = \"p\"\naction = \"a\"\ntemperature = 1\n";
-  ExpectError(temp, At(temp, "temperature = 1", 14), {"only a greedy policy takes epsilon or temperature"});
+  ExpectError(temp, At(temp, "temperature = 1", 14),
+              {"only a greedy policy takes epsilon or temperature"});
 }
 
 TEST(HordeFileErrors, LearnerKindsMatchDemonKinds) {
   const std::string control =
-      kHeader + "[[control]]\nname = \"c\"\nfeatures = \"f\"\ncumulant = \"x\"\ngamma = 0.9\n"
-                "learner = { algorithm = \"td\", alpha = 0.1 }\n";
-  ExpectError(control, At(control, "\"td\""),
-              {"control demon \"c\" learner: algorithm: \"td\" is a prediction learner", "greedy-gq"});
+      kHeader +
+      "[[control]]\nname = \"c\"\nfeatures = \"f\"\ncumulant = \"x\"\ngamma = 0.9\n"
+      "learner = { algorithm = \"td\", alpha = 0.1 }\n";
+  ExpectError(
+      control, At(control, "\"td\""),
+      {"control demon \"c\" learner: algorithm: \"td\" is a prediction learner", "greedy-gq"});
   std::string gq = control;
   gq.replace(gq.find("\"td\", alpha = 0.1"), 17, "\"gq\", alpha = 0.1, alpha_h = 0.1");
-  ExpectError(gq, At(gq, "\"gq\""), {"\"gq\" learns the action values of a given target policy",
-                                     "greedy-gq"});
+  ExpectError(gq, At(gq, "\"gq\""),
+              {"\"gq\" learns the action values of a given target policy", "greedy-gq"});
   std::string sarsa = control;
   sarsa.replace(sarsa.find("\"td\""), 4, "\"sarsa\"");
-  ExpectError(sarsa, At(sarsa, "\"sarsa\""), {"sarsa learns from the next action", "expected-sarsa"});
+  ExpectError(sarsa, At(sarsa, "\"sarsa\""),
+              {"sarsa learns from the next action", "expected-sarsa"});
   const std::string state =
       kHeader + Demon("d", "", "{ algorithm = \"greedy-gq\", alpha = 0.1, alpha_h = 0.1 }");
-  ExpectError(state, At(state, "\"greedy-gq\""), {"learns action values, but the demon has values = \"state\""});
+  ExpectError(state, At(state, "\"greedy-gq\""),
+              {"learns action values, but the demon has values = \"state\""});
   const std::string action = kHeader + Demon("d", "values = \"action\"\n");
   ExpectError(action, At(action, "\"td\""),
               {"values = \"action\" and a given target policy needs the learner gq"});
@@ -468,7 +497,8 @@ TEST(HordeFileErrors, MissingRequiredKeys) {
   }
   {
     const std::string text = kHeader + "[[feature_set]]\nname = \"g\"\n";
-    ExpectError(text, At(text, "[[feature_set]]\nname = \"g\""), {"missing required key \"component\""});
+    ExpectError(text, At(text, "[[feature_set]]\nname = \"g\""),
+                {"missing required key \"component\""});
   }
 }
 
@@ -488,29 +518,37 @@ TEST(HordeFileErrors, GeneratorProblems) {
                              "\n[[generate]]\neach = { s = [\"x\"], g = [0.5] }\n[generate.demon]\n"
                              "name = \"{s}_d\"\n";
   ExpectError(unused, At(unused, "\"{s}_d\""), {"does not use the variable \"g\""});
-  const std::string empty = kHeader + "\n[[generate]]\neach = { s = [] }\n[generate.demon]\nname = \"{s}\"\n";
+  const std::string empty =
+      kHeader + "\n[[generate]]\neach = { s = [] }\n[generate.demon]\nname = \"{s}\"\n";
   ExpectError(empty, At(empty, "[]"), {"generator: each.s: the list is empty"});
-  const std::string at = kHeader + "\n[[generate]]\neach = { s = \"@sensor\" }\n[generate.demon]\nname = \"{s}\"\n";
+  const std::string at =
+      kHeader + "\n[[generate]]\neach = { s = \"@sensor\" }\n[generate.demon]\nname = \"{s}\"\n";
   ExpectError(at, At(at, "\"@sensor\""), {"expected a list, \"@sensors\" or \"@signals\""});
-  const std::string two = kHeader + "\n[[generate]]\neach = { s = [\"x\"] }\n[generate.demon]\nname = \"{s}\"\n"
-                                    "[generate.control]\nname = \"{s}\"\n";
+  const std::string two =
+      kHeader +
+      "\n[[generate]]\neach = { s = [\"x\"] }\n[generate.demon]\nname = \"{s}\"\n"
+      "[generate.control]\nname = \"{s}\"\n";
   ExpectError(two, At(two, "[[generate]]"), {"exactly one template"});
-  const std::string brace = kHeader +
-                            "\n[[generate]]\neach = { s = [\"x\"] }\n[generate.demon]\n"
-                            "name = \"{s}_d\"\npolicy = \"pa\"\nfeatures = \"f\"\ncumulant = \"{s\"\n";
+  const std::string brace =
+      kHeader +
+      "\n[[generate]]\neach = { s = [\"x\"] }\n[generate.demon]\n"
+      "name = \"{s}_d\"\npolicy = \"pa\"\nfeatures = \"f\"\ncumulant = \"{s\"\n";
   ExpectError(brace, At(brace, "{s\"\n"), {"'{' without '}'"});
   // A generated demon whose name clashes with a signal.
-  const std::string clash = kHeader + "\n[[generate]]\neach = { s = [\"x\"] }\n[generate.demon]\nname = \"{s}\"\n";
-  ExpectError(clash, At(clash, "\"{s}\""), {"demon \"x\" (generated with s = \"x\"): name: \"x\" already names a signal"});
+  const std::string clash =
+      kHeader + "\n[[generate]]\neach = { s = [\"x\"] }\n[generate.demon]\nname = \"{s}\"\n";
+  ExpectError(clash, At(clash, "\"{s}\""),
+              {"demon \"x\" (generated with s = \"x\"): name: \"x\" already names a signal"});
 }
 
 TEST(HordeFileErrors, TileCoderErrorsSurfaceAtTheComponent) {
   std::string text = kHeader;
   // 2001^3 tiles of one joint tiling exceed what an IHT can index exactly.
   const std::string inputs = "inputs = [{ signal = \"x\", min = 0, max = 1, tiles = 4 }]";
-  text.replace(text.find(inputs), inputs.size(),
-               "inputs = [{ signal = \"x\", min = 0, max = 1, tiles = 2000 }, { signal = \"y\", min "
-               "= 0, max = 1, tiles = 2000 }, { signal = \"x\", min = 0, max = 2, tiles = 2000 }]");
+  text.replace(
+      text.find(inputs), inputs.size(),
+      "inputs = [{ signal = \"x\", min = 0, max = 1, tiles = 2000 }, { signal = \"y\", min "
+      "= 0, max = 1, tiles = 2000 }, { signal = \"x\", min = 0, max = 2, tiles = 2000 }]");
   ExpectError(text, At(text, "[[feature_set.component]]\n  type = \"tiles\""),
               {"feature set \"f\" component 0 (tiles): the exact number of tiles exceeds"});
   std::string hashed = kHeader;
@@ -522,7 +560,8 @@ TEST(HordeFileErrors, TileCoderErrorsSurfaceAtTheComponent) {
   ExpectError(range, At(range, "0, tiles"), {"input 0: max: expected max > min"});
   std::string type = kHeader;
   type.replace(type.find("\"bias\""), 6, "\"biass\"");
-  ExpectError(type, At(type, "\"biass\""), {"type: expected one of \"tiles\", \"bias\", \"last_action\""});
+  ExpectError(type, At(type, "\"biass\""),
+              {"type: expected one of \"tiles\", \"bias\", \"last_action\""});
 }
 
 TEST(HordeFileErrors, ValueRanges) {
@@ -548,7 +587,8 @@ TEST(HordeFileErrors, ValueRanges) {
   }
   {
     const std::string text = "[engine]\nprecision = \"half\"\n" + kHeader;
-    ExpectError(text, At(text, "\"half\""), {"precision: expected one of \"float\", \"double\", got \"half\""});
+    ExpectError(text, At(text, "\"half\""),
+                {"precision: expected one of \"float\", \"double\", got \"half\""});
   }
   {
     const std::string text = "[engine]\nreturn_epsilon = 1\n" + kHeader;
@@ -556,7 +596,8 @@ TEST(HordeFileErrors, ValueRanges) {
   }
   {
     const std::string text = kHeader + Demon("d", "returns = \"all\"\n");
-    ExpectError(text, At(text, "\"all\""), {"returns: expected one of \"matched\", \"importance\", \"on-policy\""});
+    ExpectError(text, At(text, "\"all\""),
+                {"returns: expected one of \"matched\", \"importance\", \"on-policy\""});
   }
   {
     const std::string text = kHeader + Demon("d", "return_weight_cap = 2\n");
@@ -564,7 +605,8 @@ TEST(HordeFileErrors, ValueRanges) {
                 {"only returns = \"importance\" takes a weight cap"});
   }
   {
-    const std::string text = kHeader + Demon("d", "", "{ algorithm = \"td\", alpha = 0.1, trace = { threshold = -1 } }");
+    const std::string text =
+        kHeader + Demon("d", "", "{ algorithm = \"td\", alpha = 0.1, trace = { threshold = -1 } }");
     ExpectError(text, At(text, "{ threshold"), {"trace"});
   }
 }
@@ -573,7 +615,8 @@ TEST(HordeFileErrors, MissingFileIsAnIOError) {
   const Result<HordeSpec> r = load_horde_file("/nonexistent/horde.toml");
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), Status::Code::kIOError);
-  EXPECT_TRUE(r.status().message().starts_with("/nonexistent/horde.toml: ")) << r.status().message();
+  EXPECT_TRUE(r.status().message().starts_with("/nonexistent/horde.toml: "))
+      << r.status().message();
 }
 
 }  // namespace

@@ -49,14 +49,15 @@ HordeSpec Spec() {
   fs.name = "f";
   fs.config.num_inputs = 3;
   TileCoderConfig t;
-  t.inputs = {{.index = 0, .min = 0, .max = 1, .tiles = 4}, {.index = 2, .min = 0, .max = 2, .tiles = 4}};
+  t.inputs = {{.index = 0, .min = 0, .max = 1, .tiles = 4},
+              {.index = 2, .min = 0, .max = 2, .tiles = 4}};
   t.num_tilings = 4;
   fs.config.components = {t, BiasConfig{}, LastActionConfig{.num_actions = 2}};
   fs.shared = {false, false, true};
   s.feature_sets.push_back(fs);
   PolicySpec left{.name = "left", .probabilities = {1, 0}};
-  PolicySpec greedy{.name = "greedy_q", .kind = PolicySpec::Kind::kEpsilonGreedy, .demon = 2,
-                    .epsilon = 0.1};
+  PolicySpec greedy{
+      .name = "greedy_q", .kind = PolicySpec::Kind::kEpsilonGreedy, .demon = 2, .epsilon = 0.1};
   s.policies = {left, greedy};
   s.behaviour = 0;
   DemonSpec v;
@@ -116,7 +117,8 @@ TEST(HordeSpec, FillDependenciesFindsCycles) {
   EXPECT_EQ(st.message(), "h.toml:4:1: dependency cycle: demon \"v\" -> \"w\" -> \"v\"");
   HordeSpec self = Spec();
   self.demons[2].gamma = Formula("0.5 * q", {}, {2});
-  EXPECT_NE(fill_dependencies(&self).message().find("demon \"q\" depends on itself"), std::string::npos);
+  EXPECT_NE(fill_dependencies(&self).message().find("demon \"q\" depends on itself"),
+            std::string::npos);
 }
 
 TEST(HordeSpec, FeatureSetLayout) {
@@ -154,17 +156,25 @@ TEST(HordeSpec, ValidateNamesWhatIsWrong) {
   ExpectInvalid([](HordeSpec& s) { s.signals[1].sensor = "x"; }, "sensor channel \"x\"");
   ExpectInvalid([](HordeSpec& s) { s.signals[2].formula = Formula("x + z", {0}, {}); },
                 "signal \"s\": formula: formula \"x + z\" reads \"z\"");
-  ExpectInvalid([](HordeSpec& s) { s.signals[0].formula = Formula("y", {1}, {}); s.signals[0].sensor.clear(); },
-                "signal \"x\": formula: signals lists index 1");
+  ExpectInvalid(
+      [](HordeSpec& s) {
+        s.signals[0].formula = Formula("y", {1}, {});
+        s.signals[0].sensor.clear();
+      },
+      "signal \"x\": formula: signals lists index 1");
   ExpectInvalid([](HordeSpec& s) { s.signals[2].formula = Formula("x +", {0}, {}); },
                 "formula \"x +\"");
   ExpectInvalid([](HordeSpec& s) { s.feature_sets[0].config.num_inputs = 2; },
                 "feature set \"f\": config.num_inputs is 2");
   ExpectInvalid([](HordeSpec& s) { s.feature_sets[0].shared = {true}; }, "shared has 1 entries");
-  ExpectInvalid([](HordeSpec& s) { std::get<LastActionConfig>(s.feature_sets[0].config.components[2]).num_actions = 3; },
-                "last-action component has 3 actions");
+  ExpectInvalid(
+      [](HordeSpec& s) {
+        std::get<LastActionConfig>(s.feature_sets[0].config.components[2]).num_actions = 3;
+      },
+      "last-action component has 3 actions");
   ExpectInvalid([](HordeSpec& s) { s.policies[0].probabilities = {0.5, 0.6}; }, "sum to");
-  ExpectInvalid([](HordeSpec& s) { s.policies[0].probabilities = {1}; }, "1 probabilities for 2 actions");
+  ExpectInvalid([](HordeSpec& s) { s.policies[0].probabilities = {1}; },
+                "1 probabilities for 2 actions");
   ExpectInvalid([](HordeSpec& s) { s.policies[1].demon = 0; }, "which learns state values");
   ExpectInvalid([](HordeSpec& s) { s.policies[1].demon = 7; }, "demon index 7 is out of range");
   ExpectInvalid([](HordeSpec& s) { s.behaviour = 5; }, "behaviour");
@@ -176,7 +186,8 @@ TEST(HordeSpec, ValidateNamesWhatIsWrong) {
   ExpectInvalid([](HordeSpec& s) { s.demons[0].cumulant = Demon(0, "v"); }, "demon index 0");
   ExpectInvalid([](HordeSpec& s) { s.demons[0].learner.algorithm = "nope"; }, "unknown algorithm");
   ExpectInvalid([](HordeSpec& s) { s.demons[0].learner.params.alpha = 0; }, "alpha");
-  ExpectInvalid([](HordeSpec& s) { s.demons[0].learner.algorithm = "greedy-gq"; }, "learns action values");
+  ExpectInvalid([](HordeSpec& s) { s.demons[0].learner.algorithm = "greedy-gq"; },
+                "learns action values");
   ExpectInvalid([](HordeSpec& s) { s.demons[2].learner.algorithm = "td"; }, "needs gq");
   ExpectInvalid(
       [](HordeSpec& s) {

@@ -98,9 +98,10 @@ class Horde {
   // Whether the last observation gave a current state (it was not skipped).
   bool has_state() const;
 
-  // The behaviour policy's distribution at the current state.
+  // Writes the behaviour policy's distribution at the current state; false
+  // (probs untouched) when the spec names no behaviour policy.
   // REQUIRES: probs.size() == spec().actions.size(); has_state().
-  void behaviour(std::span<double> probs) const;
+  bool behaviour(std::span<double> probs) const;
 
   // Every demon's value at the current state S_t (see DemonSpec: v(S_t), or
   // the policy-weighted q for action-value demons); NaN for frozen demons.

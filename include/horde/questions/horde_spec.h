@@ -53,11 +53,14 @@ struct Expression {
     kFormula,   // `text`, evaluated by muParser over `signals` and `demons`
   };
   Kind kind = Kind::kConstant;
-  double value = 0.0;       // kConstant
-  std::size_t index = 0;    // kSignal, kDemon
-  std::string text = {};    // as written (for every kind)
-  std::vector<std::size_t> signals = {};  // kFormula: the signals it reads
-  std::vector<std::size_t> demons = {};   // kFormula: the demons it reads
+  double value = 0.0;     // kConstant
+  std::size_t index = 0;  // kSignal, kDemon
+  // As written (for every kind), a generator's {variables} substituted.
+  std::string text = {};
+  // kFormula: the signals and the demons it reads, each once, in the order
+  // they first appear in `text`.
+  std::vector<std::size_t> signals = {};
+  std::vector<std::size_t> demons = {};
   SourceLocation where = {};
 
   static Expression constant(double v) {
@@ -110,11 +113,11 @@ struct FeatureSetSpec {
 
 // The sizes of a feature set as the engine lays it out.
 struct FeatureSetLayout {
-  std::size_t size = 0;                // x(s): every component, in order (state values)
+  std::size_t size = 0;  // x(s): every component, in order (state values)
   std::size_t max_active = 0;
-  std::size_t stacked_size = 0;        // the components with shared = false
+  std::size_t stacked_size = 0;  // the components with shared = false
   std::size_t stacked_max_active = 0;
-  std::size_t shared_size = 0;         // the components with shared = true
+  std::size_t shared_size = 0;  // the components with shared = true
   std::size_t shared_max_active = 0;
   // The length of phi(s, a) (action values): a copy of the stacked
   // components per action, then the shared ones.
