@@ -53,7 +53,8 @@ constexpr std::size_t kDefaultLateStep = 20'000;
 
 struct BenchFlags {
   std::string workload = "all";
-  std::int64_t steps = 0;  // 0: each workload's default
+  std::int64_t steps = 0;  // when steps_opt was given; else each workload's default
+  CLI::Option* steps_opt = nullptr;
   std::int64_t threads = 1;
   std::uint64_t seed = 1;
   bool quick = false;
@@ -485,7 +486,8 @@ int run_bench(const BenchFlags& f) {
   if (f.threads < 1 || f.threads > 1024)
     return usage(
         fmt::format("--threads = {} is out of range: expected an integer in [1, 1024]", f.threads));
-  if (f.steps < 0 || f.steps > 100'000'000)
+  const bool steps_given = f.steps_opt != nullptr && f.steps_opt->count() > 0;
+  if (steps_given && (f.steps < 1 || f.steps > 100'000'000))
     return usage(fmt::format(
         "--steps = {} is out of range: expected an integer in [1, 100000000]", f.steps));
   if (f.quick && f.full_length)
@@ -513,8 +515,9 @@ int run_bench(const BenchFlags& f) {
   };
 
   // Sizes. --quick divides every demon count by 50 and shortens everything;
-  // the default measures throughput at full size and the constant cost at
-  // 1/50 over 1,001,000 steps; --full-length runs that at full size too.
+  // the default measures throughput at full size and the constant cost with
+  // the demons / 50 (--full-length: full size), comparing steps 1,000-2,000
+  // with kDefaultLateStep onwards (--constant-cost-steps: any other).
   const std::size_t throughput_divisor = f.quick ? 50 : 1;
   const std::size_t constant_divisor = f.full_length ? 1 : 50;
   const std::size_t early_first = f.quick ? 100 : 1000;
@@ -572,7 +575,7 @@ int run_bench(const BenchFlags& f) {
     const HordeSpec spec = w.build(r.divisor);
     r.full = shape_of(spec);
     const std::size_t steps =
-        f.steps > 0 ? static_cast<std::size_t>(f.steps) : (f.quick ? 20 : w.steps);
+        steps_given ? static_cast<std::size_t>(f.steps) : (f.quick ? 20 : w.steps);
     const std::size_t per_demon_steps = std::max<std::size_t>(2, steps / 5);
     // Refuse what cannot fit: the weights, and for the per-demon objects a
     // slot table per trace as well (plus a margin for the rest).
@@ -843,7 +846,7 @@ Subcommand add_bench_command(CLI::App& app) {
       "bench", "Measure the issue-3 benchmark hordes (nexting, scaling) against their goals");
   cmd->add_option("--workload", f.workload, "which workload: nexting, scaling or all (default)")
       ->check(CLI::IsMember({"nexting", "scaling", "all"}));
-  cmd->add_option("--steps", f.steps,
+  f.steps_opt = cmd->add_option("--steps", f.steps,
                   "timed engine steps per workload (default 100; --quick 20); the per-demon "
                   "objects run a fifth of them (at least 2)");
   cmd->add_option("--threads", f.threads, "engine threads (default 1)");

@@ -45,6 +45,16 @@ Result<FeatureSet> FeatureSet::create(const FeatureSetConfig& config) {
       fs.components_.emplace_back(std::move(r).value());
     } else if (const auto* bc = std::get_if<BiasConfig>(&cc)) {
       fs.components_.emplace_back(BiasFeature(*bc));
+    } else if (const auto* sc = std::get_if<SignalFeaturesConfig>(&cc)) {
+      Result<SignalFeatures> r = SignalFeatures::create(*sc);
+      if (!r.ok())
+        return Status::InvalidArgument(
+            fmt::format("{}, component {}: {}", where, c, r.status().message()));
+      if (r.value().min_inputs() > config.num_inputs)
+        return Status::InvalidArgument(
+            fmt::format("{}, component {}: reads input {} but the set has only {} inputs", where, c,
+                        r.value().min_inputs() - 1, config.num_inputs));
+      fs.components_.emplace_back(std::move(r).value());
     } else {
       Result<LastActionFeature> r = LastActionFeature::create(std::get<LastActionConfig>(cc));
       if (!r.ok())
@@ -93,6 +103,9 @@ bool FeatureSet::compute(std::span<const double> inputs, int last_action, Sparse
                        },
                        [&](const LastActionFeature& la) {
                          return la.append(last_action, offset, x, &diagnostics_);
+                       },
+                       [&](const SignalFeatures& sf) {
+                         return sf.append(inputs, offset, x, &diagnostics_);
                        },
                    },
                    components_[c]);

@@ -31,8 +31,16 @@ std::string group_key(const HordeSpec& spec, const DemonSpec& d, std::size_t sta
   const LearnerParams& p = d.learner.params;
   const TraceOptions& t = d.learner.trace;
   const LearnerInfo* info = find_learner(d.learner.algorithm);
-  k << stage << '|' << d.feature_set << '|' << d.policy << '|' << d.gamma.text << '|'
-    << d.lambda.text << '|' << (info ? info->name : d.learner.algorithm) << '|' << p.alpha << ','
+  // Constants by value (their text may be rounded), anything else by text.
+  auto expr = [](const Expression& e) {
+    std::ostringstream o;
+    o.precision(17);
+    if (e.kind == Expression::Kind::kConstant) o << "=" << e.value;
+    else o << e.text;
+    return o.str();
+  };
+  k << stage << '|' << d.feature_set << '|' << d.policy << '|' << expr(d.gamma) << '|'
+    << expr(d.lambda) << '|' << (info ? info->name : d.learner.algorithm) << '|' << p.alpha << ','
     << p.alpha_h << ',' << p.beta << ',' << p.zeta << ',' << p.psi0 << ',' << p.psi_max << ','
     << p.rho_bar << ',' << p.c_bar << ',' << p.tdrc_beta << ',' << p.epsilon << '|'
     << static_cast<int>(t.kind) << ',' << t.threshold << ',' << t.max_entries << '|'

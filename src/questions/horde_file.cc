@@ -225,7 +225,7 @@ void read_feature_sets(const Source& src, const TableReader& root, HordeSpec* sp
           const toml::node* type_node = ct.get("type");
           if (type_node == nullptr)
             fail(src.at(ct),
-                 context + ": missing required key \"type\" (tiles, bias or last_action)");
+                 context + ": missing required key \"type\" (tiles, signals, bias or last_action)");
           if (!type_node->is_string()) wrong_type(src, *type_node, context, "type", "a string");
           const std::string type = type_node->as_string()->get();
           const std::string name = fmt::format("{}[{}]", fs.name, c);
@@ -235,6 +235,31 @@ void read_feature_sets(const Source& src, const TableReader& root, HordeSpec* sp
                 src, ct, context + " (tiles)",
                 {"type", "inputs", "tilings", "layout", "backend", "memory", "seed", "shared"});
             fs.config.components.emplace_back(read_tiles(cr, *spec, name));
+            shared = cr.boolean("shared", false);
+          } else if (type == "signals") {
+            TableReader cr(src, ct, context + " (signals)", {"type", "signals", "shared"});
+            const toml::array* list = cr.opt_array("signals");
+            if (list == nullptr) cr.missing("signals");
+            if (list->empty()) cr.fail_at("signals", "expected at least one signal");
+            SignalFeaturesConfig sc{.indices = {}, .name = name};
+            for (std::size_t k = 0; k < list->size(); ++k) {
+              const toml::node& n = *list->get(k);
+              if (!n.is_string()) wrong_type(src, n, cr.context(), "signals", "signal names");
+              const std::string signal = n.as_string()->get();
+              const std::size_t index = spec->find_signal(signal);
+              if (index == kNone) {
+                std::vector<std::string> all;
+                for (const SignalSpec& sg : spec->signals) all.push_back(sg.name);
+                fail(src.at(n), fmt::format("{}: unknown signal \"{}\"{}; signals are: {}",
+                                            cr.context(), signal, did_you_mean(signal, all),
+                                            name_list(all)));
+              }
+              if (std::find(sc.indices.begin(), sc.indices.end(), index) != sc.indices.end())
+                fail(src.at(n), fmt::format("{}: signal \"{}\" is listed twice", cr.context(),
+                                            signal));
+              sc.indices.push_back(index);
+            }
+            fs.config.components.emplace_back(std::move(sc));
             shared = cr.boolean("shared", false);
           } else if (type == "bias") {
             TableReader cr(src, ct, context + " (bias)", {"type", "shared"});
@@ -247,7 +272,7 @@ void read_feature_sets(const Source& src, const TableReader& root, HordeSpec* sp
             shared = cr.boolean("shared", false);
           } else {
             fail(src.at(*type_node),
-                 fmt::format("{}: type: expected one of \"tiles\", \"bias\", \"last_action\", got "
+                 fmt::format("{}: type: expected one of \"tiles\", \"signals\", \"bias\", \"last_action\", got "
                              "\"{}\"",
                              context, type));
           }

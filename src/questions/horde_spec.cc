@@ -298,6 +298,8 @@ Result<FeatureSetLayout> feature_set_layout(const FeatureSetSpec& feature_set) {
   for (std::size_t c = 0; c < fs.num_components(); ++c) {
     std::size_t active = 1;  // bias, last action
     if (const TileCoder* t = fs.tile_coder(c)) active = t->max_active();
+    if (const auto* sf = std::get_if<SignalFeaturesConfig>(&feature_set.config.components[c]))
+      active = sf->indices.size();
     if (feature_set.shared[c]) {
       out.shared_size += fs.component_size(c);
       out.shared_max_active += active;

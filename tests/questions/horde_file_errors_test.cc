@@ -561,7 +561,15 @@ TEST(HordeFileErrors, TileCoderErrorsSurfaceAtTheComponent) {
   std::string type = kHeader;
   type.replace(type.find("\"bias\""), 6, "\"biass\"");
   ExpectError(type, At(type, "\"biass\""),
-              {"type: expected one of \"tiles\", \"bias\", \"last_action\""});
+              {"type: expected one of \"tiles\", \"signals\", \"bias\", \"last_action\""});
+  // A linear "signals" component: an unknown signal, a signal listed twice.
+  std::string sig = kHeader;
+  sig.replace(sig.find("type = \"bias\""), 13, "type = \"signals\"\n  signals = [\"x\", \"zz\"]");
+  ExpectError(sig, At(sig, "\"zz\""), {"(signals): unknown signal \"zz\""});
+  std::string twice = kHeader;
+  twice.replace(twice.find("type = \"bias\""), 13,
+                "type = \"signals\"\n  signals = [\"x\", \"y\", \"x\"]");
+  ExpectError(twice, At(twice, "\"x\"]"), {"signal \"x\" is listed twice"});
 }
 
 TEST(HordeFileErrors, ValueRanges) {

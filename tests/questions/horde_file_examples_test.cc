@@ -9,6 +9,7 @@
 #include <string>
 #include <variant>
 
+#include "horde/horde/horde.h"
 #include "horde/questions/horde_file.h"
 
 namespace horde {
@@ -37,6 +38,19 @@ TEST(HordeFileExamples, EveryShippedExampleLoadsAndValidates) {
     ++n;
   }
   EXPECT_GE(n, 5u);
+}
+
+// The engine takes every example: the spec and the engine agree.
+TEST(HordeFileExamples, TheEngineBuildsEveryExample) {
+  for (const char* name : {"time_to_obstacle.toml", "time_to_stop.toml", "spinning_control.toml",
+                           "light_seeking.toml", "nexting.toml"}) {
+    SCOPED_TRACE(name);
+    const HordeSpec s = LoadExample(name);
+    const Result<std::unique_ptr<Horde>> h = Horde::create(s);
+    ASSERT_TRUE(h.ok()) << h.status().message();
+    EXPECT_EQ(h.value()->n_demons(), s.demons.size());
+    EXPECT_EQ(h.value()->sensors().size(), s.sensor_signals().size());
+  }
 }
 
 TEST(HordeFileExamples, TimeToObstacle) {

@@ -36,6 +36,7 @@
 #include "horde/features/action_features.h"
 #include "horde/features/bias.h"
 #include "horde/features/feature_diagnostics.h"
+#include "horde/features/signal_features.h"
 #include "horde/features/sparse_vector.h"
 #include "horde/features/tile_coder.h"
 #include "horde/util/status.h"
@@ -43,7 +44,8 @@
 namespace horde {
 
 // The spec of one component of a feature set.
-using FeatureComponentConfig = std::variant<TileCoderConfig, BiasConfig, LastActionConfig>;
+using FeatureComponentConfig =
+    std::variant<TileCoderConfig, BiasConfig, LastActionConfig, SignalFeaturesConfig>;
 
 // The spec of a feature set: its components, in index order.
 struct FeatureSetConfig {
@@ -102,7 +104,7 @@ class FeatureSet {
   void visit_state(StateVisitor& v);
 
  private:
-  using Component = std::variant<TileCoder, BiasFeature, LastActionFeature>;
+  using Component = std::variant<TileCoder, BiasFeature, LastActionFeature, SignalFeatures>;
   FeatureSet() = default;
 
   std::size_t num_inputs_ = 0;

@@ -6,8 +6,9 @@
 // "file:line:column: " (the position of the offending value or key) and says
 // what was expected:
 //
-//   nexting.toml:14:12: demon "ir_5" reads unknown signal "ir5" (signals are: ...)
-//   nexting.toml:3:1: dependency cycle: demon "a" -> "b" -> "a"
+//   nexting.toml:14:12: demon "ir_5": gamma: unknown signal or demon "ir5" (did you mean
+//       "ir_5"?); signals are: ...
+//   nexting.toml:3:1: dependency cycle: demon "a" -> "b" -> "a" (...)
 //
 //   horde::Result<horde::HordeSpec> spec = horde::load_horde_file("run.toml");
 #ifndef HORDE_QUESTIONS_HORDE_FILE_H_
