@@ -380,7 +380,7 @@ struct ConstantCost {
   bool peak_reset = false;  // whether ru_maxrss was reset before this run
   double run_s = kNaN;
   Window early, late;
-  double ratio() const { return late.mean_s / early.mean_s; }
+  double ratio() const { return late.mean_s / early.mean_s; }  // mean wall time
 };
 
 nlohmann::ordered_json to_json(const Window& w) {
@@ -458,6 +458,7 @@ struct Goal {
   std::string goal;
   bool measurable = true;
   bool met = false;
+  std::string basis = "wall";  // what the verdict was judged on
 };
 
 std::string verdict(const Goal& g) {
@@ -735,17 +736,23 @@ int run_bench(const BenchFlags& f) {
                      "--constant-cost-steps 1000000)\n";
       if (!c.peak_reset)
         std::cout << "  (the peak could not be reset: ru_maxrss includes earlier runs)\n";
-      const double ratio = c.ratio();
+      // Judged on process CPU time with one engine thread (the cost of a step
+      // whatever else the shared machine runs), else on the median wall time.
+      const double wall_ratio = c.ratio();
+      const double cpu_ratio = c.late.cpu_s / c.early.cpu_s;
+      const double median_ratio = c.late.median_s / c.early.median_s;
+      const double judged = threads == 1 ? cpu_ratio : median_ratio;
       goals.push_back(Goal{
           .what = fmt::format("time per step, steps {}-{} / {}-{}{}", grouped(c.late.first),
                               grouped(c.late.first + c.late.length), grouped(c.early.first),
                               grouped(c.early.first + c.early.length),
                               c.divisor > 1 ? fmt::format(" (demons / {})", c.divisor) : ""),
           .workload = r.name,
-          .measured = fmt::format("{:.3f}{}", ratio,
-                                  cpu_note(c.late.cpu_s / c.early.cpu_s, "{:.3f}")),
+          .measured = fmt::format("{:.3f} [mean {:.3f}, median {:.3f}]", judged, wall_ratio,
+                                  median_ratio),
           .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
-          .met = std::fabs(ratio - 1.0) <= kGoalConstantCost});
+          .met = std::fabs(judged - 1.0) <= kGoalConstantCost,
+          .basis = threads == 1 ? "cpu" : "median wall"});
       // Not a goal of the issue: the memory allocated must not grow (the
       // resident set may, as preallocated storage is first touched).
       goals.push_back(Goal{
@@ -754,21 +761,21 @@ int run_bench(const BenchFlags& f) {
           .measured = fmt::format("{:.1f} -> {:.1f} MiB", c.early.rss.heap_mib,
                                   c.late.rss.heap_mib),
           .goal = "no growth",
-          .met = c.late.rss.heap_mib <= c.early.rss.heap_mib});
+          .met = c.late.rss.heap_mib <= c.early.rss.heap_mib,
+          .basis = "malloc"});
     }
   }
 
   std::cout << "\n== goals ==\n";
-  std::cout << fmt::format("  {:<66}{:<10}{:>30}{:>12}  {}\n", "goal", "workload",
-                           "measured (wall) [cpu]", "goal", "result");
+  std::cout << fmt::format("  {:<66}{:<10}{:>34}{:>12}  {:<13}{}\n", "goal", "workload",
+                           "measured", "goal", "judged on", "result");
   for (const Goal& g : goals)
-    std::cout << fmt::format("  {:<66}{:<10}{:>30}{:>12}  {}\n", g.what, g.workload, g.measured,
-                             g.goal, verdict(g));
-  std::cout << "(results are judged on wall-clock time"
-            << (threads == 1 ? "; [cpu ...] is the same figure from process CPU time, which a "
-                               "busy shared machine does not inflate"
-                             : "")
-            << ")\n";
+    std::cout << fmt::format("  {:<66}{:<10}{:>34}{:>12}  {:<13}{}\n", g.what, g.workload,
+                             g.measured, g.goal, g.basis, verdict(g));
+  std::cout << "(wall: wall-clock time, what a robot needs; cpu: process CPU time, which other "
+               "jobs on a shared machine do not inflate"
+            << (threads == 1 ? "; [cpu ...] after a wall figure is the same figure from it" : "")
+            << "; mean / median: of the wall time per step)\n";
   if (f.quick)
     std::cout << "(--quick: every workload scaled down and run briefly; these are not the "
                  "issue's figures)\n";
@@ -800,6 +807,7 @@ int run_bench(const BenchFlags& f) {
       if (r.engine.measured && r.per_demon.measured) {
         w["speedup"] = r.per_demon.step_s / r.engine.step_s;
         w["max_value_difference"] = r.max_value_diff;
+        w["max_abs_value"] = r.max_abs_value;
       }
       if (r.engine.measured) w["bandwidth_fraction"] = r.engine.bytes_per_step / r.engine.step_s / bw.bound();
       if (r.has_constant) {
@@ -811,7 +819,9 @@ int run_bench(const BenchFlags& f) {
                               {"run_s", c.run_s},
                               {"early", to_json(c.early)},
                               {"late", to_json(c.late)},
-                              {"ratio", c.ratio()}};
+                              {"ratio_mean_wall", c.ratio()},
+                              {"ratio_median_wall", c.late.median_s / c.early.median_s},
+                              {"ratio_cpu", c.late.cpu_s / c.early.cpu_s}};
       }
       j["workloads"][r.name] = w;
     }
@@ -821,6 +831,7 @@ int run_bench(const BenchFlags& f) {
                     {"workload", g.workload},
                     {"measured", g.measured},
                     {"target", g.goal},
+                    {"judged_on", g.basis},
                     {"result", verdict(g)}});
     j["goals"] = gj;
     *json_out << j.dump(2) << "\n";

@@ -53,6 +53,28 @@ class CsvReturns final : public ReturnSink {
   std::string buffer_;
 };
 
+// How a demon's returns were counted, in a few words.
+std::string return_note(const HordeSpec& spec, std::size_t d, const ReturnStats& r) {
+  const DemonSpec& ds = spec.demons[d];
+  if (!spec.engine.online_returns) return "online check off";
+  std::string note;
+  if (ds.kind == DemonSpec::Kind::kPrediction && ds.policy == spec.behaviour) {
+    note = "on-policy";
+  } else if (ds.returns == OffPolicyReturn::kMatchedOnly) {
+    note = fmt::format("off-policy: only returns along which the behaviour followed the target "
+                       "({} excluded)",
+                       r.excluded);
+  } else if (ds.returns == OffPolicyReturn::kImportanceSampled) {
+    note = fmt::format("off-policy: importance-sampled, weight truncated at {} ({} clipped)",
+                       ds.return_weight_cap, r.clipped);
+  } else {
+    note = "behaviour returns (off-policy demon checked as if on-policy)";
+  }
+  if (r.dropped > 0) note += fmt::format("; {} still open at the horizon or a gap", r.dropped);
+  if (r.nonfinite > 0) note += fmt::format("; {} not finite", r.nonfinite);
+  return note;
+}
+
 Status write_out(std::ofstream& out, std::string& buffer, const std::string& path) {
   out << buffer;
   buffer.clear();
@@ -270,8 +292,7 @@ int run(const RunFlags& f) {
     std::cout << fmt::format("{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},\"{}\"\n",
                              spec.demons[d].name, r.count, r.mse, std::sqrt(r.mse), r.mean_error,
                              r.mean_prediction, r.mean_return,
-                             fz ? std::to_string(horde.frozen_at(d)) : "",
-                             horde.return_summary(d));
+                             fz ? std::to_string(horde.frozen_at(d)) : "", return_note(spec, d, r));
   }
   for (std::size_t d = 0; d < spec.demons.size(); ++d)
     if (!chosen[d] && horde.frozen(d)) any_frozen = true;

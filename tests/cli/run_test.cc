@@ -170,7 +170,7 @@ TEST_F(HordeRunCli, WritesPredictionsReturnsAndASummary) {
   EXPECT_GT(n_returns, 500u);
   EXPECT_NE(out.find("400 rows"), std::string::npos) << out;
   EXPECT_NE(out.find("td_a,"), std::string::npos) << out;
-  EXPECT_NE(out.find("matched"), std::string::npos) << out;  // gtd_c is off-policy
+  EXPECT_NE(out.find("behaviour followed the target"), std::string::npos) << out;  // gtd_c
 }
 
 TEST_F(HordeRunCli, ResumeGivesTheSameStateAndPredictionsAsOneRun) {

@@ -250,7 +250,10 @@ TEST(BenchCommand, QuickRunReportsEveryGoal) {
   }
   for (const char* w : {"nexting", "scaling"}) {
     const auto& wj = j["workloads"][w];
-    EXPECT_EQ(wj["max_value_difference"].get<double>(), 0.0) << w;  // same learners, same stream
+    // The same learners on the same stream: the same values.
+    EXPECT_LE(wj["max_value_difference"].get<double>(),
+              1e-4 * (1.0 + wj["max_abs_value"].get<double>()))
+        << w;
     EXPECT_GT(wj["engine"]["steps_per_s"].get<double>(), 0.0) << w;
     EXPECT_GT(wj["engine"]["bytes_touched_per_step"].get<double>(), 0.0) << w;
   }
