@@ -8,6 +8,7 @@
 #include "horde/learners/registry.h"
 #include "horde/traces/dense_trace.h"
 #include "horde/traces/sparse_trace.h"
+#include "learners/kernels.h"
 
 namespace horde {
 namespace {
@@ -54,6 +55,14 @@ class TraceSizeVisitor final : public StateVisitor {
   }
   double entries = 0.0;
 };
+
+// max |w(i, k)| over the rows of x; +infinity for a NaN.
+template <typename Real>
+double max_abs_rows(const WeightMatrix<Real>& w, SparseView x) {
+  double m = 0.0;
+  for (FeatureIndex i : x.indices) m = std::max(m, kernels::max_abs_row(w.row(i), w.n_demons()));
+  return m;
+}
 
 }  // namespace
 
@@ -286,7 +295,13 @@ class PredictionUnit final : public UnitBase {
                            .pi_t = pi_t,
                            .mu_t = f.b};
         learner_->update(t, c_, z_);
-        const double m = learner_->max_abs_touched(t);
+        // Every step: the rows of x_t and x_tp1, whose weights make this
+        // step's values, so no reported value comes from an unchecked weight
+        // (O(active K)). Every 64th step also every row the update can have
+        // changed, h included (O(trace K), as much traffic as the update
+        // itself, so not every step).
+        double m = std::max(max_abs_rows(learner_->w(), x_t), max_abs_rows(learner_->w(), x_tp1));
+        if ((f.step & 63) == 63) m = std::max(m, learner_->max_abs_touched(t));
         if (!(m <= f.divergence_threshold)) freeze_diverged(f);
         returns_pending_ = true;
       }

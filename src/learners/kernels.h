@@ -7,6 +7,8 @@
 #define HORDE_SRC_LEARNERS_KERNELS_H_
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <cstddef>
 #include <span>
@@ -75,18 +77,39 @@ void dot_trace(const WeightMatrix<Real>& w, const Trace& z, double* out) {
   });
 }
 
+// The largest |r[k]| over one row; +infinity if any entry is NaN or
+// infinite. Written on the bit patterns with the sign cleared: for IEEE
+// floats these order like the magnitudes, NaN and infinity above every
+// finite value, and an integer max reduction vectorises (the branchy
+// floating-point version with isnan did not, and it dominated the engine's
+// per-step profile).
+template <typename Real>
+inline double max_abs_row(const Real* r, std::size_t K) {
+  if constexpr (sizeof(Real) == 4) {
+    std::int32_t m = 0;
+    for (std::size_t k = 0; k < K; ++k) {
+      const std::int32_t b = std::bit_cast<std::int32_t>(r[k]) & 0x7fffffff;
+      m = b > m ? b : m;
+    }
+    if (m >= 0x7f800000) return INFINITY;
+    return static_cast<double>(std::bit_cast<float>(m));
+  } else {
+    std::int64_t m = 0;
+    for (std::size_t k = 0; k < K; ++k) {
+      const std::int64_t b = std::bit_cast<std::int64_t>(r[k]) & 0x7fffffffffffffffLL;
+      m = b > m ? b : m;
+    }
+    if (m >= 0x7ff0000000000000LL) return INFINITY;
+    return std::bit_cast<double>(m);
+  }
+}
+
 // max_{i in x, k} |w(i, k)|; NaN propagates as +infinity.
 template <typename Real>
 double max_abs(const WeightMatrix<Real>& w, SparseView x) {
   const std::size_t K = w.n_demons();
   double m = 0.0;
-  for (FeatureIndex i : x.indices) {
-    const Real* r = w.row(i);
-    for (std::size_t k = 0; k < K; ++k) {
-      const double a = std::fabs(static_cast<double>(r[k]));
-      m = (a > m || std::isnan(a)) ? (std::isnan(a) ? INFINITY : a) : m;
-    }
-  }
+  for (FeatureIndex i : x.indices) m = std::max(m, max_abs_row(w.row(i), K));
   return m;
 }
 
@@ -95,13 +118,7 @@ template <typename Real, typename Trace>
 double max_abs_trace(const WeightMatrix<Real>& w, const Trace& z) {
   const std::size_t K = w.n_demons();
   double m = 0.0;
-  z.for_each([&](FeatureIndex i, double) {
-    const Real* r = w.row(i);
-    for (std::size_t k = 0; k < K; ++k) {
-      const double a = std::fabs(static_cast<double>(r[k]));
-      m = (a > m || std::isnan(a)) ? (std::isnan(a) ? INFINITY : a) : m;
-    }
-  });
+  z.for_each([&](FeatureIndex i, double) { m = std::max(m, max_abs_row(w.row(i), K)); });
   return m;
 }
 
