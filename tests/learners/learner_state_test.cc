@@ -359,6 +359,11 @@ struct Case {
   bool dense;
 };
 
+// How gtest and ctest show a case (instead of its bytes).
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.name << (c.is_float ? " float" : " double") << (c.dense ? " dense" : " sparse");
+}
+
 std::vector<Case> AllCases() {
   std::vector<Case> out;
   for (const LearnerInfo& info : learners())
