@@ -370,6 +370,7 @@ struct Window {
   double mean_s = kNaN;
   double median_s = kNaN;
   double cpu_s = kNaN;  // process CPU per step, the stream included
+  double bytes = kNaN;  // mean Horde::bytes_touched_per_step(): the work, machine aside
   Resident rss;         // at the window's last step
 };
 
@@ -388,6 +389,7 @@ nlohmann::ordered_json to_json(const Window& w) {
           {"mean_ms_per_step", 1e3 * w.mean_s},
           {"median_ms_per_step", 1e3 * w.median_s},
           {"cpu_ms_per_step", 1e3 * w.cpu_s},
+          {"bytes_touched_per_step", w.bytes},
           {"resident", to_json(w.rss)}};
 }
 
@@ -408,12 +410,15 @@ Result<ConstantCost> run_constant_cost(const HordeSpec& spec, std::size_t thread
   c.early.first = early_first;
   c.late.first = late_first;
   c.early.length = c.late.length = length;
-  double cpu0 = 0.0;
+  double cpu0 = 0.0, bytes = 0.0;
   for (std::size_t t = 1; t <= late_first + length; ++t) {
     Window* w = t > early_first && t <= early_first + length ? &c.early
                 : t > late_first                             ? &c.late
                                                              : nullptr;
-    if (w != nullptr && t == w->first + 1) cpu0 = cpu_seconds();
+    if (w != nullptr && t == w->first + 1) {
+      bytes = 0.0;
+      cpu0 = cpu_seconds();
+    }
     const Clock::time_point t0 = Clock::now();
     engine.observe(stream.sensors());
     engine.behaviour(probs);
@@ -424,8 +429,10 @@ Result<ConstantCost> run_constant_cost(const HordeSpec& spec, std::size_t thread
     const Clock::time_point t3 = Clock::now();
     if (w == nullptr) continue;
     durations[t - w->first - 1] = seconds((t1 - t0) + (t3 - t2));
+    bytes += engine.bytes_touched_per_step();
     if (t == w->first + length) {
       w->cpu_s = (cpu_seconds() - cpu0) / static_cast<double>(length);
+      w->bytes = bytes / static_cast<double>(length);
       double sum = 0.0;
       for (double d : durations) sum += d;
       w->mean_s = sum / static_cast<double>(length);
@@ -722,15 +729,16 @@ int run_bench(const BenchFlags& f) {
                         : " (full size)",
           grouped(c.demons), r.constant_shape.learners, c.units,
           grouped(c.late.first + c.late.length), c.run_s);
-      std::cout << fmt::format("  {:<32}{:>12}{:>12}{:>12}{:>14}{:>14}{:>14}\n",
-                               "steps (time per step)", "mean", "median", "CPU", "ru_maxrss",
-                               "VmRSS", "allocated");
+      std::cout << fmt::format("  {:<24}{:>12}{:>12}{:>12}{:>12}{:>14}{:>14}{:>14}\n",
+                               "steps (per step:)", "mean", "median", "CPU", "bytes",
+                               "ru_maxrss", "VmRSS", "allocated");
       for (const Window* win : {&c.early, &c.late})
         std::cout << fmt::format(
-            "  {:<32}{:>9.3f} ms{:>9.3f} ms{:>9.3f} ms{:>10.1f} MiB{:>10.1f} MiB{:>10.1f} MiB\n",
+            "  {:<24}{:>9.3f} ms{:>9.3f} ms{:>9.3f} ms{:>9.2f} MB{:>10.1f} MiB{:>10.1f} "
+            "MiB{:>10.1f} MiB\n",
             fmt::format("{}-{}", grouped(win->first), grouped(win->first + win->length)),
-            1e3 * win->mean_s, 1e3 * win->median_s, 1e3 * win->cpu_s, win->rss.peak_mib,
-            win->rss.current_mib, win->rss.heap_mib);
+            1e3 * win->mean_s, 1e3 * win->median_s, 1e3 * win->cpu_s, win->bytes / 1e6,
+            win->rss.peak_mib, win->rss.current_mib, win->rss.heap_mib);
       if (c.late.first != 1'000'000)
         std::cout << "  (the issue's late window is steps 1,000,000-1,001,000: "
                      "--constant-cost-steps 1000000)\n";
@@ -753,7 +761,18 @@ int run_bench(const BenchFlags& f) {
           .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
           .met = std::fabs(judged - 1.0) <= kGoalConstantCost,
           .basis = threads == 1 ? "cpu" : "median wall"});
-      // Not a goal of the issue: the memory allocated must not grow (the
+      // Not goals of the issue: the work per step (the engine's own count of
+      // bytes touched, which no other job changes) and the memory allocated
+      // must not grow (the resident set may, as preallocated storage is
+      // first touched).
+      const double work_ratio = c.late.bytes / c.early.bytes;
+      goals.push_back(Goal{.what = "work per step (bytes touched), same two steps",
+                           .workload = r.name,
+                           .measured = fmt::format("{:.3f}", work_ratio),
+                           .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
+                           .met = std::fabs(work_ratio - 1.0) <= kGoalConstantCost,
+                           .basis = "bytes"});
+      // The memory allocated must not grow (the
       // resident set may, as preallocated storage is first touched).
       goals.push_back(Goal{
           .what = "allocated memory, same two steps (peak RSS in table)",
