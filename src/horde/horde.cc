@@ -25,7 +25,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The key under which demons share a unit (and so a trace): everything the
 // learner update depends on except the cumulant and terminal pseudo-reward.
-std::string group_key(const HordeSpec& spec, const DemonSpec& d, std::size_t stage) {
+std::string group_key(const DemonSpec& d, std::size_t stage) {
   std::ostringstream k;
   k.precision(17);
   const LearnerParams& p = d.learner.params;
@@ -45,7 +45,6 @@ std::string group_key(const HordeSpec& spec, const DemonSpec& d, std::size_t sta
     << p.rho_bar << ',' << p.c_bar << ',' << p.tdrc_beta << ',' << p.epsilon << '|'
     << static_cast<int>(t.kind) << ',' << t.threshold << ',' << t.max_entries << '|'
     << static_cast<int>(d.returns) << ',' << d.return_weight_cap;
-  (void)spec;
   return k.str();
 }
 
@@ -68,7 +67,6 @@ struct FeatureSlot {
   explicit FeatureSlot(FeatureSet s) : set(std::move(s)) {}
 };
 
-// A StateVisitor that only reads: the bytes the learning state takes.
 }  // namespace
 
 struct Horde::Impl {
@@ -227,7 +225,7 @@ Status Horde::Impl::build() {
   for (std::size_t d = 0; d < n_demons; ++d) {
     const DemonSpec& ds = spec.demons[d];
     if (ds.values == DemonSpec::Values::kState) {
-      const std::string key = group_key(spec, ds, stage[d]);
+      const std::string key = group_key(ds, stage[d]);
       auto it = group_of_key.find(key);
       if (it != group_of_key.end()) {
         builds[it->second].demons.push_back(d);
@@ -332,8 +330,8 @@ void Horde::Impl::compute_features() {
 
 // Splits x(S_t) into its per-action and shared parts and stacks phi(S_t, a).
 void Horde::Impl::stack(FeatureSlot& s) {
+  const SparseVector& x = s.x[cur];
   {
-    const SparseVector& x = s.x[cur];
     s.x_state.clear();
     s.x_shared.clear();
     const SparseView v = x.view();
@@ -362,7 +360,8 @@ void Horde::Impl::compute_policies() {
   for (std::size_t p = 0; p < spec.policies.size(); ++p) {
     const PolicySpec& ps = spec.policies[p];
     double* row = p_cur.data() + p * n_actions;
-    if (ps.kind == PolicySpec::Kind::kFixed) continue;  // both buffers hold it
+    // Fixed policies sit in both buffers since build(); demon policies are
+    // their units' to fill.
     if (ps.kind != PolicySpec::Kind::kFormula) continue;
     double sum = 0.0;
     bool ok = true;
