@@ -46,10 +46,11 @@ constexpr double kGoalConstantCost = 0.10;  // |late / early - 1|
 
 // Where the constant-cost check's late window starts by default. The issue
 // asks for steps 1,000,000-1,001,000; on the 2-core development machine that
-// is 30-60 minutes even with the demons / 50, so the default compares steps
-// 1,000-2,000 with 20,000-21,000 and --constant-cost-steps 1000000 (or
-// --full-length) runs the issue's length.
-constexpr std::size_t kDefaultLateStep = 20'000;
+// takes about 20 minutes for both workloads even with the demons / 50, so the
+// default compares steps 1,000-2,000 with 100,000-101,000 (about 2 minutes)
+// and --constant-cost-steps 1000000 (or --full-length) runs the issue's
+// length.
+constexpr std::size_t kDefaultLateStep = 100'000;
 
 struct BenchFlags {
   std::string workload = "all";
@@ -260,7 +261,7 @@ struct Throughput {
   std::size_t steps = 0;
   double step_s = kNaN;    // mean wall time per step (the stream excluded)
   double steps_per_s() const { return 1.0 / step_s; }
-  double cpu_step_s = kNaN;  // process CPU per step over the timed steps
+  double cpu_step_s = kNaN;  // process CPU per step over the timed steps (stream included)
   double bytes_per_step = kNaN;  // engine only: mean bytes_touched_per_step()
   double memory_bytes = kNaN;    // what the design says it holds
   std::size_t units = 0;         // engine only
@@ -289,8 +290,8 @@ nlohmann::ordered_json to_json(const Throughput& t) {
 
 // Feeds `learners` (the engine or the per-demon objects) `warmup + steps`
 // steps of the stream, timing the last `steps`: observe(S_t), the behaviour
-// at S_t and act(A_t). The stream's own work is not timed. `per_step` runs
-// after every timed step, outside the timing.
+// at S_t and act(A_t). The stream's own work is not timed (but is in the
+// process CPU time). `after(t)` runs after every step, outside the timing.
 template <typename Observe, typename Behaviour, typename Act, typename After>
 void drive(SyntheticStream& stream, std::span<double> probs, std::size_t warmup, std::size_t steps,
            Throughput* out, Observe&& observe, Behaviour&& behaviour, Act&& act, After&& after) {
@@ -889,7 +890,7 @@ Subcommand add_bench_command(CLI::App& app) {
                 "divided by 50");
   cmd->add_option("--constant-cost-steps", f.constant_steps,
                   "the constant-cost check compares steps 1,000-2,000 with steps N-(N+1,000) "
-                  "(default 20000; the issue's check is 1000000; 0 skips it)");
+                  "(default 100000; the issue's check is 1000000; 0 skips it)");
   cmd->add_option("--json", f.json, "also write every figure to this JSON file");
   cmd->footer(
       "Prints a table on stdout: each goal as measured value, goal, met / NOT met.\n"

@@ -22,7 +22,7 @@
 //    late window is steps 1,000,000-1,001,000; full size that takes hours on
 //    the 2-core machine, so the check runs on the same workloads with the
 //    demons divided by 50 (--full-length: full size), and by default its late
-//    window is steps 20,000-21,000 (--constant-cost-steps 1000000: the
+//    window is steps 100,000-101,000 (--constant-cost-steps 1000000: the
 //    issue's).
 // Every goal is printed as measured value, goal, met / NOT met. The exit
 // code is 0 whether or not goals are met (it is a measurement), 2 on a bad
