@@ -383,7 +383,18 @@ struct ConstantCost {
   double run_s = kNaN;
   Window early, late;
   double ratio() const { return late.mean_s / early.mean_s; }  // mean wall time
+  // The interleaved comparison: the old engine's next `length` steps against
+  // a fresh engine of the same spec and stream over steps early.first+1 ..
+  // early.first+length (a replay of the early window), alternating blocks of
+  // `block` steps, so that both are timed under the same machine conditions.
+  std::size_t block = 0;  // kBlock, or a tenth of a shorter window
+  std::size_t blocks = 0;
+  double old_cpu_s = kNaN, fresh_cpu_s = kNaN;    // process CPU per step
+  double old_wall_s = kNaN, fresh_wall_s = kNaN;  // mean wall per step
+  double interleaved_ratio() const { return old_cpu_s / fresh_cpu_s; }
 };
+
+constexpr std::size_t kBlock = 100;
 
 nlohmann::ordered_json to_json(const Window& w) {
   return {{"steps", fmt::format("{}-{}", w.first, w.first + w.length)},
@@ -442,6 +453,41 @@ Result<ConstantCost> run_constant_cost(const HordeSpec& spec, std::size_t thread
       w->rss = resident();
     }
   }
+
+  // The interleaved comparison (see ConstantCost).
+  Result<std::unique_ptr<Horde>> made_fresh = Horde::create(spec, {.threads = threads});
+  if (!made_fresh.ok()) return made_fresh.status();
+  Horde& fresh = *made_fresh.value();
+  SyntheticStream fresh_stream(spec, seed);
+  auto step = [&](Horde& h, SyntheticStream& s) {
+    const Clock::time_point t0 = Clock::now();
+    h.observe(s.sensors());
+    h.behaviour(probs);
+    const Clock::time_point t1 = Clock::now();
+    const std::size_t a = s.act(probs);
+    const Clock::time_point t2 = Clock::now();
+    h.act(a, probs[a]);
+    return (t1 - t0) + (Clock::now() - t2);
+  };
+  for (std::size_t t = 1; t <= early_first; ++t) step(fresh, fresh_stream);
+  const std::size_t block = std::max<std::size_t>(1, std::min(kBlock, length / 10));
+  c.block = block;
+  c.blocks = std::max<std::size_t>(1, length / block);
+  Clock::duration wall_old{}, wall_fresh{};
+  double cpu_old = 0.0, cpu_fresh = 0.0;
+  for (std::size_t b = 0; b < c.blocks; ++b) {
+    double c0 = cpu_seconds();
+    for (std::size_t k = 0; k < block; ++k) wall_old += step(engine, stream);
+    const double c1 = cpu_seconds();
+    cpu_old += c1 - c0;
+    for (std::size_t k = 0; k < block; ++k) wall_fresh += step(fresh, fresh_stream);
+    cpu_fresh += cpu_seconds() - c1;
+  }
+  const double n = static_cast<double>(c.blocks * block);
+  c.old_cpu_s = cpu_old / n;
+  c.fresh_cpu_s = cpu_fresh / n;
+  c.old_wall_s = seconds(wall_old) / n;
+  c.fresh_wall_s = seconds(wall_fresh) / n;
   c.run_s = seconds(Clock::now() - start);
   return c;
 }
@@ -740,28 +786,53 @@ int run_bench(const BenchFlags& f) {
             fmt::format("{}-{}", grouped(win->first), grouped(win->first + win->length)),
             1e3 * win->mean_s, 1e3 * win->median_s, 1e3 * win->cpu_s, win->bytes / 1e6,
             win->rss.peak_mib, win->rss.current_mib, win->rss.heap_mib);
+      std::cout << fmt::format(
+          "  {:<24}{:>9.3f} ms{:>12}{:>9.3f} ms   (the old engine, in {} blocks of {} steps)\n",
+          fmt::format("{}-{}", grouped(c.late.first + c.late.length),
+                      grouped(c.late.first + 2 * c.late.length)),
+          1e3 * c.old_wall_s, "", 1e3 * c.old_cpu_s, c.blocks, c.block);
+      std::cout << fmt::format(
+          "  {:<24}{:>9.3f} ms{:>12}{:>9.3f} ms   (a fresh engine, blocks alternating with "
+          "those)\n",
+          fmt::format("{}-{}", grouped(c.early.first), grouped(c.early.first + c.early.length)),
+          1e3 * c.fresh_wall_s, "", 1e3 * c.fresh_cpu_s);
       if (c.late.first != 1'000'000)
         std::cout << "  (the issue's late window is steps 1,000,000-1,001,000: "
                      "--constant-cost-steps 1000000)\n";
       if (!c.peak_reset)
         std::cout << "  (the peak could not be reset: ru_maxrss includes earlier runs)\n";
-      // Judged on process CPU time with one engine thread (the cost of a step
-      // whatever else the shared machine runs), else on the median wall time.
+      // Two verdicts. The issue's windows, one after the other in the run,
+      // judged on process CPU time with one engine thread (else on the
+      // median wall time); on a shared machine they also measure how the
+      // machine changed between them. And the interleaved comparison, which
+      // does not: process CPU time of alternating blocks.
       const double wall_ratio = c.ratio();
       const double cpu_ratio = c.late.cpu_s / c.early.cpu_s;
       const double median_ratio = c.late.median_s / c.early.median_s;
       const double judged = threads == 1 ? cpu_ratio : median_ratio;
+      const std::string scaled_note =
+          c.divisor > 1 ? fmt::format(" (demons / {})", c.divisor) : "";
       goals.push_back(Goal{
           .what = fmt::format("time per step, steps {}-{} / {}-{}{}", grouped(c.late.first),
                               grouped(c.late.first + c.late.length), grouped(c.early.first),
-                              grouped(c.early.first + c.early.length),
-                              c.divisor > 1 ? fmt::format(" (demons / {})", c.divisor) : ""),
+                              grouped(c.early.first + c.early.length), scaled_note),
           .workload = r.name,
           .measured = fmt::format("{:.3f} [mean {:.3f}, median {:.3f}]", judged, wall_ratio,
                                   median_ratio),
           .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
           .met = std::fabs(judged - 1.0) <= kGoalConstantCost,
           .basis = threads == 1 ? "cpu" : "median wall"});
+      const double inter = c.interleaved_ratio();
+      goals.push_back(Goal{
+          .what = fmt::format("  interleaved: {}-{} / a fresh engine's {}-{}",
+                              grouped(c.late.first + c.late.length),
+                              grouped(c.late.first + 2 * c.late.length), grouped(c.early.first),
+                              grouped(c.early.first + c.early.length)),
+          .workload = r.name,
+          .measured = fmt::format("{:.3f} [wall {:.3f}]", inter, c.old_wall_s / c.fresh_wall_s),
+          .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
+          .met = std::fabs(inter - 1.0) <= kGoalConstantCost,
+          .basis = "cpu, blocks"});
       // Not goals of the issue: the work per step (the engine's own count of
       // bytes touched, which no other job changes) and the memory allocated
       // must not grow (the resident set may, as preallocated storage is
@@ -787,10 +858,10 @@ int run_bench(const BenchFlags& f) {
   }
 
   std::cout << "\n== goals ==\n";
-  std::cout << fmt::format("  {:<66}{:<10}{:>34}{:>12}  {:<13}{}\n", "goal", "workload",
+  std::cout << fmt::format("  {:<72}{:<10}{:>34}{:>12}  {:<13}{}\n", "goal", "workload",
                            "measured", "goal", "judged on", "result");
   for (const Goal& g : goals)
-    std::cout << fmt::format("  {:<66}{:<10}{:>34}{:>12}  {:<13}{}\n", g.what, g.workload,
+    std::cout << fmt::format("  {:<72}{:<10}{:>34}{:>12}  {:<13}{}\n", g.what, g.workload,
                              g.measured, g.goal, g.basis, verdict(g));
   std::cout << "(wall: wall-clock time, what a robot needs; cpu: process CPU time, which other "
                "jobs on a shared machine do not inflate"
@@ -841,7 +912,19 @@ int run_bench(const BenchFlags& f) {
                               {"late", to_json(c.late)},
                               {"ratio_mean_wall", c.ratio()},
                               {"ratio_median_wall", c.late.median_s / c.early.median_s},
-                              {"ratio_cpu", c.late.cpu_s / c.early.cpu_s}};
+                              {"ratio_cpu", c.late.cpu_s / c.early.cpu_s},
+                              {"interleaved",
+                               {{"old_steps", fmt::format("{}-{}", c.late.first + c.late.length,
+                                                          c.late.first + 2 * c.late.length)},
+                                {"fresh_steps", fmt::format("{}-{}", c.early.first,
+                                                            c.early.first + c.early.length)},
+                                {"blocks", c.blocks},
+                                {"block_steps", c.block},
+                                {"old_cpu_ms_per_step", 1e3 * c.old_cpu_s},
+                                {"fresh_cpu_ms_per_step", 1e3 * c.fresh_cpu_s},
+                                {"old_wall_ms_per_step", 1e3 * c.old_wall_s},
+                                {"fresh_wall_ms_per_step", 1e3 * c.fresh_wall_s},
+                                {"ratio_cpu", c.interleaved_ratio()}}}};
       }
       j["workloads"][r.name] = w;
     }

@@ -243,7 +243,7 @@ TEST(BenchCommand, QuickRunReportsEveryGoal) {
   ASSERT_FALSE(j.is_discarded());
   EXPECT_TRUE(j["quick"].get<bool>());
   ASSERT_TRUE(j["goals"].is_array());
-  EXPECT_EQ(j["goals"].size(), 12u);  // 6 per workload
+  EXPECT_EQ(j["goals"].size(), 14u);  // 7 per workload
   for (const auto& g : j["goals"]) {
     const std::string r = g["result"].get<std::string>();
     EXPECT_TRUE(r == "met" || r == "NOT met") << g.dump();
