@@ -36,20 +36,36 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
+find_package(mujoco REQUIRED)
 
 # ---- the library: every concept folder under src/ --------------------------
 file(GLOB_RECURSE HORDE_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/*.cc)
 # The command line is the executable's, not the library's.
 list(FILTER HORDE_SOURCES EXCLUDE REGEX ".*/src/cli/.*")
-add_library(horde_core STATIC ${HORDE_SOURCES})
+# Files the binary carries (src/util/embedded.h): the robots' MJCF models, the
+# default horde of `horde run` and the report script.
+file(GLOB HORDE_EMBEDDED_FILES CONFIGURE_DEPENDS
+     ${PROJECT_SOURCE_DIR}/src/robots/models/*.xml)
+list(APPEND HORDE_EMBEDDED_FILES ${PROJECT_SOURCE_DIR}/examples/hordes/critterbot.toml
+                                 ${PROJECT_SOURCE_DIR}/src/cli/report.py)
+set(HORDE_EMBEDDED_CC ${PROJECT_BINARY_DIR}/generated/embedded_files.cc)
+string(REPLACE ";" "|" HORDE_EMBEDDED_LIST "${HORDE_EMBEDDED_FILES}")
+add_custom_command(
+  OUTPUT ${HORDE_EMBEDDED_CC}
+  COMMAND ${CMAKE_COMMAND} "-DFILES=${HORDE_EMBEDDED_LIST}" -DOUTPUT=${HORDE_EMBEDDED_CC}
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+  DEPENDS ${HORDE_EMBEDDED_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+  COMMENT "Embedding the robot models, the default horde and the report script"
+  VERBATIM)
+add_library(horde_core STATIC ${HORDE_SOURCES} ${HORDE_EMBEDDED_CC})
 target_include_directories(horde_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                                       PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(horde_core PRIVATE ${HORDE_WARNINGS})
 target_link_libraries(horde_core PUBLIC fmt::fmt nlohmann_json::nlohmann_json
                                         Threads::Threads
                                  PRIVATE spdlog::spdlog muparser::muparser
-                                         tomlplusplus::tomlplusplus)
+                                         tomlplusplus::tomlplusplus mujoco::mujoco)
 set_target_properties(horde_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---- the command-line tool ---------------------------------------------------
