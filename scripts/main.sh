@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Installs what is needed, builds horde and runs the main job: Baird's
-# counterexample learned off-policy from a transition log by `horde learn`,
-# showing off-policy TD's weights grow without bound while GTD's stay bounded.
+# Installs what is needed, builds horde and runs the main job: `horde run`
+# with no arguments — the built-in horde of 1,099 demons learning on the
+# simulated Critterbot for 15,000 steps, with live progress, ending with a
+# report in horde-run/report.md (PNG plots by matplotlib).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 bash scripts/build.sh
-bash scripts/baird-demo.sh
+./build/horde run --threads 2 "$@"

@@ -14,6 +14,7 @@
 #include "cli/check.h"
 #include "cli/common.h"
 #include "cli/learn.h"
+#include "cli/robots.h"
 #include "cli/run.h"
 
 int main(int argc, char** argv) {
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
         horde::cli::add_bench_command(app),
         horde::cli::add_check_command(app),
         horde::cli::add_run_command(app),
+        horde::cli::add_robots_command(app),
     };
     try {
       app.parse(argc, argv);

@@ -130,7 +130,7 @@ void OnlineReturns::abandon_open() {
 }
 
 void OnlineReturns::visit_state(StateVisitor& v) {
-  constexpr std::size_t kMeans = 4, kCounts = 5;
+  constexpr std::size_t kMeans = 5, kCounts = 5;
   const std::size_t kd = n_demons_;
   v.visit("t", t_);
   v.visit("work", work_);
@@ -153,6 +153,7 @@ void OnlineReturns::visit_state(StateVisitor& v) {
     m[1] = st.mean_prediction;
     m[2] = st.mean_error;
     m[3] = st.mse;
+    m[4] = st.mean_return_sq;
     std::uint64_t* n = &counts[k * kCounts];
     n[0] = st.count;
     n[1] = st.excluded;
@@ -165,7 +166,7 @@ void OnlineReturns::visit_state(StateVisitor& v) {
   if (!v.loading() || !v.ok()) return;
   if (means.size() != kd * kMeans) {
     v.fail("stats_means",
-           fmt::format("has {} values, expected {} (4 per demon)", means.size(), kd * kMeans));
+           fmt::format("has {} values, expected {} (5 per demon)", means.size(), kd * kMeans));
     return;
   }
   for (std::size_t k = 0; k < kd; ++k) {
@@ -183,6 +184,7 @@ void OnlineReturns::visit_state(StateVisitor& v) {
     st.mean_prediction = m[1];
     st.mean_error = m[2];
     st.mse = m[3];
+    st.mean_return_sq = m[4];
     const std::uint64_t* n = &counts[k * kCounts];
     st.count = n[0];
     st.excluded = n[1];
@@ -258,6 +260,7 @@ void OnlineReturns::record(std::size_t k, std::uint64_t t, std::uint64_t n, doub
   st.mean_prediction += (y - st.mean_prediction) * inv;
   st.mean_error += (e - st.mean_error) * inv;
   st.mse += (e * e - st.mse) * inv;
+  st.mean_return_sq += (target * target - st.mean_return_sq) * inv;
 }
 
 void OnlineReturns::step(const OnlineReturnStep& s, ReturnSink* sink) {

@@ -128,6 +128,8 @@ struct ReturnStats {
   double mean_prediction = 0.0;  // mean y(S_t) over the same steps
   double mean_error = 0.0;       // mean (y - G): the bias of the prediction
   double mse = 0.0;              // mean (y - G)^2
+  double mean_return_sq = 0.0;   // mean G^2: with mean_return, the return's variance,
+                                 // which normalises the error (NRMSE, docs/online-returns.md)
   std::uint64_t excluded = 0;    // kMatchedOnly: the behaviour left the target
   std::uint64_t clipped = 0;     // kImportanceSampled: weight above the cap
   std::uint64_t dropped = 0;     // still open after `horizon` steps: unknown

@@ -12,6 +12,8 @@
 #ifndef HORDE_STREAMS_LIVE_STREAM_H_
 #define HORDE_STREAMS_LIVE_STREAM_H_
 
+#include <cstddef>
+#include <iosfwd>
 #include <memory>
 #include <string>
 
