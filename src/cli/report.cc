@@ -101,7 +101,7 @@ GroupErrors::GroupErrors(const Horde& horde) {
   csv_ = "step,group,label,returns,rmse,nrmse\n";
 }
 
-void GroupErrors::sample(const Horde& horde, std::uint64_t step) {
+void GroupErrors::sample(const Horde& horde, std::uint64_t step, bool record) {
   const std::size_t ng = labels_.size();
   std::vector<double> returns(ng, 0.0), rmse(ng, 0.0), nr(ng, 0.0);
   std::vector<std::size_t> n_rmse(ng, 0), n_nr(ng, 0);
@@ -124,6 +124,7 @@ void GroupErrors::sample(const Horde& horde, std::uint64_t step) {
       ++n_nr[g];
     }
   }
+  if (!record) return;
   for (std::size_t g = 0; g < ng; ++g) {
     if (returns[g] == 0.0) continue;
     csv_ += fmt::format("{},{},{},{:.0f},{:.6g},{}\n", step, g, csv_quote(labels_[g]), returns[g],

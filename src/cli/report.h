@@ -31,9 +31,11 @@ class GroupErrors {
 
   // Records, for each group, the returns completed since the last sample:
   // their count and the mean over the group's demons of RMSE and NRMSE.
-  void sample(const Horde& horde, std::uint64_t step);
+  // With `record` false it only takes the current statistics as the base
+  // (after a resume: the restored returns are not this run's).
+  void sample(const Horde& horde, std::uint64_t step, bool record = true);
 
-  // CSV: step,group,returns,rmse,nrmse
+  // CSV: step,group,label,returns,rmse,nrmse
   std::string csv() const;
 
  private:
@@ -61,8 +63,8 @@ struct ReportInputs {
 // Writes DIR/demons.csv (every demon's error), DIR/groups.csv (the group
 // curves) and DIR/run.json, then runs the report script with Debian's
 // python3 to write DIR/report.md and its PNGs. If python3 or matplotlib is
-// missing, report.md is still written, with the tables and without plots,
-// and the returned message says why (never an error: learning is done).
+// missing, report.md still says where the numbers are, without plots, and
+// the returned message says why (never an error: learning is done).
 Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
                                  const GroupErrors& groups);
 

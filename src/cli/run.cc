@@ -169,10 +169,13 @@ Result<std::unique_ptr<Stream>> open_robot(const RunFlags& f, const HordeSpec& s
     o.settings.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
   }
   auto robot = make_robot(f.robot, o);
-  if (!robot.ok())
-    return Status::InvalidArgument(fmt::format(
-        "{} (the horde file {} asks for [clock] step = {:g} s and actions {})",
-        robot.status().message(), spec.file, spec.time_step, join(spec.actions)));
+  if (!robot.ok()) {
+    const std::string& m = robot.status().message();
+    if (m.find("time step") == std::string::npos) return robot.status();
+    return Status::InvalidArgument(fmt::format("{} (the horde file {} asks for [clock] step = "
+                                               "{:g} s)",
+                                               m, spec.file, spec.time_step));
+  }
   return std::unique_ptr<Stream>(
       new RobotStream(std::move(robot).value(), {.steps = f.steps, .seed = reseed}));
 }
@@ -199,6 +202,25 @@ int run(RunFlags f) {
   if (!f.robot.empty() && f.steps == 0) {
     print_error(cmd, "--robot needs --steps N (a simulator never ends by itself)");
     return kExitUsage;
+  }
+
+  // An output must never be the log being read (or its sidecar).
+  if (!f.log.empty()) {
+    std::vector<std::string> outputs = {f.out, f.returns, f.record};
+    if (!f.record.empty()) outputs.push_back(sidecar_path(f.record));
+    if (!f.out.empty() && f.returns.empty()) outputs.push_back(f.out + ".returns.csv");
+    for (const std::string& o : outputs) {
+      if (o.empty()) continue;
+      std::error_code ec;
+      for (const std::string& in : {f.log, sidecar_path(f.log)})
+        if (std::filesystem::weakly_canonical(o, ec) ==
+            std::filesystem::weakly_canonical(in, ec)) {
+          print_error(cmd, fmt::format("{} is both an output and the log {} (or its sidecar): "
+                                       "it would be overwritten while it is read",
+                                       o, f.log));
+          return kExitUsage;
+        }
+    }
   }
 
   auto spec_r = load_spec(f);
@@ -232,9 +254,10 @@ int run(RunFlags f) {
   // has a thousand demons: their every prediction would be most of the time).
   std::vector<std::string> plotted;
   if (!f.report.empty()) {
+    const bool builtin_plots = default_run && f.plot == kDefaultPlots;
     for (const std::string& name : f.plot)
       if (spec.find_demon(name) != kNone) plotted.push_back(name);
-      else if (!default_run) {
+      else if (!builtin_plots) {
         print_error(cmd, fmt::format("--plot: no demon \"{}\" in {}", name, spec.file));
         return kExitUsage;
       }
@@ -242,10 +265,8 @@ int run(RunFlags f) {
       for (std::size_t d = 0; d < spec.demons.size() && plotted.size() < 4; ++d)
         if (d == 0 || spec.demons[d].where.line != spec.demons[d - 1].where.line)
           plotted.push_back(spec.demons[d].name);
-    if (f.demons.empty()) {
-      chosen.assign(spec.demons.size(), false);
-      for (const std::string& name : plotted) chosen[spec.find_demon(name)] = true;
-    }
+    if (f.demons.empty() && f.out.empty()) chosen.assign(spec.demons.size(), false);
+    for (const std::string& name : plotted) chosen[spec.find_demon(name)] = true;
     std::error_code ec;
     std::filesystem::create_directories(f.report, ec);
     if (ec) {
@@ -270,6 +291,9 @@ int run(RunFlags f) {
       return exit_code_for(s);
     }
     resumed_at = horde.counters().observations;
+    // A log goes on where it stopped; a simulation or a robot starts afresh,
+    // so nothing is learned across the restart.
+    if (f.log.empty()) horde.break_trajectory();
   }
 
   // The source.
@@ -297,28 +321,21 @@ int run(RunFlags f) {
     }
     source = std::move(s).value();
   }
-  std::unique_ptr<RecordingStream> recorder;
-  if (!f.record.empty()) {
-    auto r = RecordingStream::create(*source, f.record, spec.file);
-    if (!r.ok()) {
-      print_error(cmd, r.status().message());
-      return exit_code_for(r.status());
-    }
-    recorder = std::move(r).value();
-  }
-  Stream& stream = recorder ? static_cast<Stream&>(*recorder) : *source;
-  const StreamInfo& sinfo = stream.info();
+  const StreamInfo& sinfo = source->info();
 
   // The stream's sensors and actions matched to the horde's by name.
   std::vector<std::size_t> column_of_sensor;
   for (const std::string& s : horde.sensors()) {
     const auto it = std::find(sinfo.sensors.begin(), sinfo.sensors.end(), s);
     if (it == sinfo.sensors.end()) {
-      print_error(cmd, fmt::format("{}: {} has no {} \"{}\", a sensor of {} ({}'s sensors: {})",
-                                   f.log.empty() ? sinfo.source : f.log,
-                                   f.log.empty() ? "the stream" : "the log",
-                                   f.log.empty() ? "sensor" : "column", s, spec.file,
-                                   f.log.empty() ? "its" : "the log", join(sinfo.sensors)));
+      if (f.log.empty())
+        print_error(cmd, fmt::format("{}: the stream has no sensor \"{}\", a sensor of {} (its "
+                                     "sensors: {})",
+                                     sinfo.source, s, spec.file, join(sinfo.sensors)));
+      else
+        print_error(cmd, fmt::format("{}: the log has no column \"{}\", a sensor of {} (the "
+                                     "log's sensors: {})",
+                                     f.log, s, spec.file, join(sinfo.sensors)));
       return kExitUsage;
     }
     column_of_sensor.push_back(static_cast<std::size_t>(it - sinfo.sensors.begin()));
@@ -337,6 +354,22 @@ int run(RunFlags f) {
     horde_action[stream_action[a]] = a;
   }
   bool told_uniform = false;  // said once, when the horde first chooses an action
+
+  if (sinfo.time_step > 0 && std::abs(sinfo.time_step - spec.time_step) > 1e-9 * spec.time_step &&
+      !f.quiet)
+    std::cerr << fmt::format("horde run: warning: {} steps every {:g} s but {} says [clock] step "
+                             "= {:g} s; timescales in steps will not mean what the file says\n",
+                             sinfo.source, sinfo.time_step, spec.file, spec.time_step);
+  std::unique_ptr<RecordingStream> recorder;
+  if (!f.record.empty()) {
+    auto r = RecordingStream::create(*source, f.record, spec.file);
+    if (!r.ok()) {
+      print_error(cmd, r.status().message());
+      return exit_code_for(r.status());
+    }
+    recorder = std::move(r).value();
+  }
+  Stream& stream = recorder ? static_cast<Stream&>(*recorder) : *source;
 
   if (!f.checkpoint.empty()) {
     std::error_code ec;
@@ -378,6 +411,7 @@ int run(RunFlags f) {
   }
   ReturnSink* sink_ptr = returns_path.empty() ? nullptr : &sink;
   GroupErrors groups(horde);
+  if (resumed_at > 0) groups.sample(horde, resumed_at, /*record=*/false);  // the restored returns
   const std::uint64_t sample_every =
       std::max<std::uint64_t>(100, (f.steps > 0 ? f.steps : 100000) / 100);
 
@@ -399,6 +433,9 @@ int run(RunFlags f) {
   bool ended_by_source = false;
   auto fail = [&](const Status& s) {
     print_error(cmd, s.message());
+    // What was computed is written, so that a resumed run continues the files.
+    if (pred_out.is_open()) (void)write_out(pred_out, pred_buffer, f.out);
+    if (ret_out.is_open()) (void)write_out(ret_out, sink.buffer(), returns_path);
     // Learned state is never lost to a bad line or a dropped connection.
     if (!ckpt_path.empty() && learned_rows > 0) {
       if (Status c = horde.save(ckpt_path); c.ok())
@@ -406,89 +443,95 @@ int run(RunFlags f) {
     }
     return exit_code_for(s);
   };
-  for (;;) {
-    if (f.steps > 0 && learned_rows >= f.steps) break;
-    Result<bool> more = stream.next(step);
-    if (!more.ok()) return fail(more.status());
-    if (!more.value()) {
-      ended_by_source = true;
-      break;
-    }
-    ++rows;
-    if (rows <= skip_rows) continue;
-    ++learned_rows;
-    for (std::size_t i = 0; i < obs.size(); ++i) obs[i] = stream_sensors[column_of_sensor[i]];
-    horde.observe(obs, sink_ptr);
-    std::size_t a = 0;
-    double b = 1.0;
-    if (step.has_action) {
-      a = f.log.empty() ? horde_action[step.action] : step.action;
-      b = step.b;
-      if (a == kNone)
-        return fail(Status::InvalidArgument(fmt::format(
-            "{}: the robot took action \"{}\", which {} does not name", sinfo.source,
-            sinfo.actions[step.action], spec.file)));
-    } else {
-      if (spec.behaviour == kNone && !told_uniform && !f.quiet) {
-        told_uniform = true;
-        std::cerr << fmt::format(
-            "horde run: {} has no [behaviour]: acting uniformly at random\n", spec.file);
+  // A simulator's physics error (MuJoCo's, thrown from its error callback)
+  // ends the run like any other error: outputs written, state saved.
+  try {
+    for (;;) {
+      if (f.steps > 0 && learned_rows >= f.steps) break;
+      Result<bool> more = stream.next(step);
+      if (!more.ok()) return fail(more.status());
+      if (!more.value()) {
+        ended_by_source = true;
+        break;
       }
-      if (!(horde.has_state() && horde.behaviour(probs)))
-        std::fill(probs.begin(), probs.end(), 1.0 / static_cast<double>(probs.size()));
-      const double u = unit(rng);
-      double c = 0.0;
-      a = probs.size() - 1;
-      for (std::size_t i = 0; i < probs.size(); ++i) {
-        c += probs[i];
-        if (u < c && probs[i] > 0.0) {
-          a = i;
-          break;
+      ++rows;
+      if (rows <= skip_rows) continue;
+      ++learned_rows;
+      for (std::size_t i = 0; i < obs.size(); ++i) obs[i] = stream_sensors[column_of_sensor[i]];
+      horde.observe(obs, sink_ptr);
+      std::size_t a = 0;
+      double b = 1.0;
+      if (step.has_action) {
+        a = f.log.empty() ? horde_action[step.action] : step.action;
+        b = step.b;
+        if (a == kNone)
+          return fail(Status::InvalidArgument(fmt::format(
+              "{}: the robot took action \"{}\", which {} does not name", sinfo.source,
+              sinfo.actions[step.action], spec.file)));
+      } else {
+        if (spec.behaviour == kNone && !told_uniform && !f.quiet) {
+          told_uniform = true;
+          std::cerr << fmt::format(
+              "horde run: {} has no [behaviour]: acting uniformly at random\n", spec.file);
+        }
+        if (!(horde.has_state() && horde.behaviour(probs)))
+          std::fill(probs.begin(), probs.end(), 1.0 / static_cast<double>(probs.size()));
+        const double u = unit(rng);
+        double c = 0.0;
+        a = probs.size() - 1;
+        for (std::size_t i = 0; i < probs.size(); ++i) {
+          c += probs[i];
+          if (u < c && probs[i] > 0.0) {
+            a = i;
+            break;
+          }
+        }
+        while (probs[a] <= 0.0 && a > 0) --a;  // rounding left u past the last non-zero
+        b = probs[a];
+      }
+      horde.act(a, b);
+      if (Status s = stream.act(stream_action[a], b); !s.ok()) return fail(s);
+      const std::uint64_t t = horde.counters().observations - 1;
+      if (pred_out.is_open()) {
+        fmt::format_to(std::back_inserter(pred_buffer), "{},{:.17g}", t, step.time);
+        const auto p = horde.predictions();
+        for (std::size_t d : out_demons) {
+          if (horde.has_state()) fmt::format_to(std::back_inserter(pred_buffer), ",{:.9g}", p[d]);
+          else pred_buffer += ",";  // a skipped observation: no prediction
+        }
+        pred_buffer += "\n";
+        if (pred_buffer.size() > (1u << 16))
+          if (Status s = write_out(pred_out, pred_buffer, f.out); !s.ok()) return fail(s);
+      }
+      if (ret_out.is_open() && sink.buffer().size() > (1u << 16))
+        if (Status s = write_out(ret_out, sink.buffer(), returns_path); !s.ok()) return fail(s);
+      if (!ckpt_path.empty() && f.every > 0 && horde.counters().observations % f.every == 0)
+        if (Status s = horde.save(ckpt_path); !s.ok()) return fail(s);
+      if (!f.report.empty() && horde.counters().observations % sample_every == 0)
+        groups.sample(horde, horde.counters().observations);
+      if ((rows & 63) == 0 && !f.quiet) {
+        const auto now = std::chrono::steady_clock::now();
+        if (std::chrono::duration<double>(now - last_progress).count() >= f.progress) {
+          last_progress = now;
+          const double secs = std::chrono::duration<double>(now - t0).count();
+          const double rate = static_cast<double>(learned_rows) / secs;
+          std::string line = fmt::format("horde run: {} steps", horde.counters().observations);
+          if (f.steps > 0 && (!f.robot.empty() || default_run))
+            line += fmt::format(" of {} ({:.0f}%, {:.0f} s left)", f.steps + resumed_at,
+                                100.0 * static_cast<double>(learned_rows) /
+                                    static_cast<double>(f.steps),
+                                static_cast<double>(f.steps - learned_rows) / rate);
+          line += fmt::format(", {:.0f} steps/s, {} frozen", rate, horde.counters().frozen);
+          const StreamCounters sc = stream.counters();
+          if (!f.live.empty())
+            line += fmt::format(", {} malformed, {} missed deadlines", sc.malformed,
+                                sc.missed_deadlines);
+          std::cerr << line << "\n";
         }
       }
-      while (probs[a] <= 0.0 && a > 0) --a;  // rounding left u past the last non-zero
-      b = probs[a];
     }
-    horde.act(a, b);
-    if (Status s = stream.act(stream_action[a], b); !s.ok()) return fail(s);
-    const std::uint64_t t = horde.counters().observations - 1;
-    if (pred_out.is_open()) {
-      fmt::format_to(std::back_inserter(pred_buffer), "{},{:.17g}", t, step.time);
-      const auto p = horde.predictions();
-      for (std::size_t d : out_demons) {
-        if (horde.has_state()) fmt::format_to(std::back_inserter(pred_buffer), ",{:.9g}", p[d]);
-        else pred_buffer += ",";  // a skipped observation: no prediction
-      }
-      pred_buffer += "\n";
-      if (pred_buffer.size() > (1u << 16))
-        if (Status s = write_out(pred_out, pred_buffer, f.out); !s.ok()) return fail(s);
-    }
-    if (ret_out.is_open() && sink.buffer().size() > (1u << 16))
-      if (Status s = write_out(ret_out, sink.buffer(), returns_path); !s.ok()) return fail(s);
-    if (!ckpt_path.empty() && f.every > 0 && horde.counters().observations % f.every == 0)
-      if (Status s = horde.save(ckpt_path); !s.ok()) return fail(s);
-    if (!f.report.empty() && horde.counters().observations % sample_every == 0)
-      groups.sample(horde, horde.counters().observations);
-    if ((rows & 63) == 0 && !f.quiet) {
-      const auto now = std::chrono::steady_clock::now();
-      if (std::chrono::duration<double>(now - last_progress).count() >= f.progress) {
-        last_progress = now;
-        const double secs = std::chrono::duration<double>(now - t0).count();
-        const double rate = static_cast<double>(learned_rows) / secs;
-        std::string line = fmt::format("horde run: {} steps", horde.counters().observations);
-        if (f.steps > 0 && (!f.robot.empty() || default_run))
-          line += fmt::format(" of {} ({:.0f}%, {:.0f} s left)", f.steps + resumed_at,
-                              100.0 * static_cast<double>(learned_rows) /
-                                  static_cast<double>(f.steps),
-                              static_cast<double>(f.steps - learned_rows) / rate);
-        line += fmt::format(", {:.0f} steps/s, {} frozen", rate, horde.counters().frozen);
-        const StreamCounters sc = stream.counters();
-        if (!f.live.empty())
-          line += fmt::format(", {} malformed, {} missed deadlines", sc.malformed,
-                              sc.missed_deadlines);
-        std::cerr << line << "\n";
-      }
-    }
+  } catch (const std::exception& e) {
+    return fail(Status::IOError(fmt::format("{}: {}", sinfo.source, e.what())));
   }
   if (pred_out.is_open())
     if (Status s = write_out(pred_out, pred_buffer, f.out); !s.ok()) return fail(s);
@@ -529,6 +572,12 @@ int run(RunFlags f) {
                              "deadlines, {} late observations\n",
                              sc.observations, sc.malformed, sc.missed_deadlines,
                              sc.late_observations);
+  const auto events = stream.events();
+  if (!events.empty()) {
+    std::string line;
+    for (const auto& [name, n] : events) line += fmt::format("{}{} {}", line.empty() ? "" : ", ", name, n);
+    summary << fmt::format("{}: {}\n", sinfo.robot.empty() ? sinfo.source : sinfo.robot, line);
+  }
   const bool brief = out_demons.size() > 50;
   if (!brief) {
     summary << "demon,returns,mse,rmse,mean_error,mean_prediction,mean_return,frozen_at,note\n";
@@ -548,7 +597,8 @@ int run(RunFlags f) {
     j["horde_file"] = spec.file;
     j["source"] = sinfo.source;
     j["robot"] = sinfo.robot;
-    j["seed"] = f.seed;
+    j["seed"] = f.log.empty() && f.live.empty() ? f.seed : sinfo.seed;
+    for (const auto& [name, n] : events) j["robot_counters"][name] = n;
     j["time_step"] = spec.time_step;
     j["steps"] = c.observations;
     j["steps_this_run"] = learned_rows;

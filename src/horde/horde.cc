@@ -473,6 +473,7 @@ const HordeSpec& Horde::spec() const { return impl_->spec; }
 const std::vector<std::string>& Horde::sensors() const { return impl_->sensor_names; }
 std::size_t Horde::n_demons() const { return impl_->spec.demons.size(); }
 bool Horde::has_state() const { return impl_->has_state != 0; }
+void Horde::break_trajectory() { impl_->gap(); }
 std::span<const double> Horde::values() const { return impl_->values; }
 std::span<const double> Horde::predictions() const { return impl_->predictions; }
 const HordeCounters& Horde::counters() const { return impl_->counters; }

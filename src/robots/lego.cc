@@ -53,10 +53,11 @@ constexpr double kMotorNoise = 0.05;
 // (E = 0 behind the lamp: it lights a half-sphere), alpha the angle between
 // the sensor's axis and the lamp, s(alpha) = exp(-alpha^2 / (2 kAcceptance^2))
 // the sensor's directional sensitivity (alpha measured to the nearest edge of
-// the lamp's face), A the background, which depends on
-// the direction the sensor faces. Calibrated so that the start (1.1 m) reads
-// about 30, the goal's 80 comes at 5 to 15 cm, and Figure 2's two levels,
-// 22.5 and 60.0, at about 1.6 m and 0.42 m on the lamp's axis.
+// the lamp's face), A the background, which depends on the direction the
+// sensor faces. Calibrated so that the start (1.1 m) reads about 32, the
+// goal's 80 comes with the sensor 7 cm from the lamp (5 to 20 cm with the
+// noise; the paper: 1 to 15), and Figure 2's two levels, 22.5 and 60.0, with
+// it 1.62 m and 0.42 m away on the lamp's axis.
 constexpr double kLampPower = 0.296;
 constexpr double kNearField = 0.289;  // m
 constexpr double kAcceptance = 15.0 * M_PI / 180.0;
@@ -64,7 +65,9 @@ constexpr double kLampRadius = 0.04;  // m: half the lamp's face
 constexpr double kBackground = 11.0;  // the background's mean
 constexpr double kBackgroundSwing = 3.0;  // brightest facing the lamp's wall
 // Reading noise: sd = kNoiseBase + kNoisePerLevel * level, then rounded to a
-// whole reading, as the RCX reports: 2.1 at 22.5 and 4.0 at 60 (Figure 2).
+// whole reading, as the RCX reports: 2.1 at 22.5 and 4.0 at 60. Figure 2
+// gives the two levels' means; its spread is our choice (the figure's image
+// is not in our copy of the paper).
 constexpr double kNoiseBase = 1.0;
 constexpr double kNoisePerLevel = 0.05;
 constexpr double kGoal = 80.0;

@@ -44,7 +44,10 @@ Result<std::optional<LogSidecar>> read_sidecar(const std::string& path) {
                    field("seed", sc.seed), field("rows", sc.rows),
                    field("horde_file", sc.horde_file)})
     if (!s.ok()) return s;
-  if (j.contains("sensors") && j["sensors"].is_array())
+  if (j.contains("sensors") && !j["sensors"].is_array())
+    return Status::Corruption(fmt::format("{}: field \"sensors\" has the wrong type ({})", path,
+                                          j["sensors"].dump()));
+  if (j.contains("sensors"))
     for (const auto& s : j["sensors"]) {
       if (s.is_string()) sc.sensors.push_back(s.get<std::string>());
       else if (s.is_object() && s.contains("name") && s["name"].is_string())

@@ -105,6 +105,9 @@ TEST_F(HordeRunLive, ASessionEndsCleanlyWithACheckpointAndResumes) {
     EXPECT_EQ(robot->error(), "");
   }
   EXPECT_NE(out.find("250 rows (100 learned from this run)"), std::string::npos) << out;
+  // Two trajectories, 149 + 99 transitions: nothing is learned across the
+  // reconnection (the first session's last state never leads to the second's first).
+  EXPECT_NE(out.find("248 transitions learned"), std::string::npos) << out;
 }
 
 TEST_F(HordeRunLive, MalformedLinesAreCountedAndSkippedAndADisconnectIsNotAnError) {

@@ -177,6 +177,48 @@ TEST_F(HordeRunRobot, BadRobotOptionsAreNamed) {
             2);
 }
 
+TEST_F(HordeRunRobot, AnOutputThatIsTheLogIsRefusedAndTheLogKept) {
+  std::string out, err;
+  ASSERT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 50 --record " +
+                    Path("run.csv"),
+                &out, &err),
+            0)
+      << err;
+  const std::string before = Slurp(Path("run.csv"));
+  for (const char* flag : {"--record", "--out", "--returns"}) {
+    EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " " + std::string(flag) + " " +
+                      Path("run.csv"),
+                  &out, &err),
+              2)
+        << flag;
+    EXPECT_NE(err.find("is both an output and the log"), std::string::npos) << err;
+  }
+  // Recording to run.tsv would overwrite the log's sidecar run.json.
+  EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " --record " +
+                    Path("run.tsv"),
+                &out, &err),
+            2);
+  EXPECT_EQ(Slurp(Path("run.csv")), before);
+}
+
+TEST_F(HordeRunRobot, AResumedSimulationLearnsNothingAcrossTheRestart) {
+  std::string out, err;
+  ASSERT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 100 --checkpoint " +
+                    Path("ck"),
+                &out, &err),
+            0)
+      << err;
+  EXPECT_NE(out.find("99 transitions learned"), std::string::npos) << out;
+  ASSERT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 100 --resume " +
+                    Path("ck") + " --checkpoint " + Path("ck"),
+                &out, &err),
+            0)
+      << err;
+  EXPECT_NE(out.find("200 rows (100 learned from this run), 198 transitions learned"),
+            std::string::npos)
+      << out;
+}
+
 TEST_F(HordeRunRobot, TheDefaultRunWritesAReportWithPlots) {
   std::string out, err;
   // The main job, shortened: the built-in horde of more than 1,000 demons.

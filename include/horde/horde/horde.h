@@ -98,6 +98,12 @@ class Horde {
   // Whether the last observation gave a current state (it was not skipped).
   bool has_state() const;
 
+  // Ends the current trajectory: the next observe() starts a new one, as
+  // after a skipped observation — nothing is learned across the break and
+  // every open return is abandoned. For a stream that restarts (a resumed
+  // simulation, a live robot that reconnected).
+  void break_trajectory();
+
   // Writes the behaviour policy's distribution at the current state; false
   // (probs untouched) when the spec names no behaviour policy.
   // REQUIRES: probs.size() == spec().actions.size(); has_state().

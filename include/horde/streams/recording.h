@@ -53,6 +53,9 @@ class RecordingStream final : public Stream {
   // Passes the action on, then writes the row: time, A_t, b, the readings.
   Status act(std::size_t action, double b) override;
   StreamCounters counters() const override { return inner_.counters(); }
+  std::vector<std::pair<std::string, std::uint64_t>> events() const override {
+    return inner_.events();
+  }
 
   // Flushes the log and writes the sidecar. Idempotent.
   Status close();

@@ -28,6 +28,9 @@ class RobotStream final : public Stream {
   Result<bool> next(StreamStep& step) override;
   Status act(std::size_t action, double b) override;
   StreamCounters counters() const override { return counters_; }
+  std::vector<std::pair<std::string, std::uint64_t>> events() const override {
+    return robot_->counters();
+  }
 
   Robot& robot() { return *robot_; }
 

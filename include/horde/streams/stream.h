@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "horde/util/status.h"
@@ -76,6 +77,10 @@ class Stream {
   virtual Status act(std::size_t action, double b) = 0;
 
   virtual StreamCounters counters() const { return {}; }
+
+  // Events the source counts itself, by name: a simulated robot's
+  // Robot::counters() (physics resets, the Lego robot's manual resets).
+  virtual std::vector<std::pair<std::string, std::uint64_t>> events() const { return {}; }
 };
 
 }  // namespace horde

@@ -27,7 +27,8 @@
 
   <worldbody>
     <geom name="table" type="plane" size="0.6 0.6 0.01" rgba="0.62 0.52 0.40 1" group="0"/>
-    <camera name="overview" mode="targetbody" target="base" pos="0.30 -0.42 0.30" fovy="50"/>
+    <body name="view_target" pos="0.07 0 0.13"/>
+    <camera name="overview" mode="targetbody" target="view_target" pos="0.26 -0.36 0.24" fovy="50"/>
 
     <!-- The stand and servo 0's housing (fixed). -->
     <body name="base" pos="0 0 0">

@@ -38,8 +38,8 @@
   <worldbody>
     <geom name="floor" type="plane" size="1.8 1.3 0.01" pos="1.0 0 0" rgba="0.55 0.50 0.45 1"
           contype="1" conaffinity="1"/>
-    <body name="pen_centre" pos="1.0 0 0"/>
-    <camera name="overview" mode="targetbody" target="pen_centre" pos="2.9 -2.1 2.0" fovy="50"/>
+    <body name="view_target" pos="0.55 0 0"/>
+    <camera name="overview" mode="targetbody" target="view_target" pos="2.05 -0.35 0.75" fovy="55"/>
 
     <!-- Walls: x from -0.5 to 2.5, y from -1 to 1. -->
     <geom name="wall_back" class="wall" pos="-0.52 0 0.15" size="0.02 1.04 0.15"/>
