@@ -138,7 +138,7 @@ RobotInfo lego_info() {
   info.settings = {
       {"start_x", {}, "1.1", "the start's x, m (the lamp is at 0 and shines along +x)"},
       {"start_y", {}, "0", "the start's y, m"},
-      {"start_heading", {}, "3.14159", "the start's heading, rad (0: along +x; pi: at the lamp)"},
+      {"start_heading", {}, "180", "the start's heading, degrees (0: along +x; 180: at the lamp)"},
       {"start",
        {"fixed", "random"},
        "fixed",
@@ -234,7 +234,7 @@ class Lego final : public Robot {
     double x = start_[0], y = start_[1], h = start_[2];
     if (name == "start_x") x = v.value();
     if (name == "start_y") y = v.value();
-    if (name == "start_heading") h = v.value();
+    if (name == "start_heading") h = v.value() * M_PI / 180.0;  // degrees, as every robot
     if (name != "start_heading") {
       if (x < lamp_pos_[0] + 0.1)
         return Status::InvalidArgument(fmt::format(

@@ -41,7 +41,7 @@ std::unique_ptr<Robot> Make(Settings settings = {}, double noise = 1.0, std::uin
 Settings At(double x, double y, double heading) {
   return {{"start_x", std::to_string(x)},
           {"start_y", std::to_string(y)},
-          {"start_heading", std::to_string(heading)}};
+          {"start_heading", std::to_string(heading * 180.0 / M_PI)}};
 }
 
 std::vector<double> Observe(const Robot& robot) {
@@ -61,7 +61,7 @@ std::uint64_t Counter(const Robot& robot, const std::string& name) {
 double ForwardAt(Robot& robot, double x, std::uint64_t seed = 1) {
   EXPECT_TRUE(robot.set("start_x", std::to_string(x)).ok());
   EXPECT_TRUE(robot.set("start_y", "0").ok());
-  EXPECT_TRUE(robot.set("start_heading", std::to_string(M_PI)).ok());
+  EXPECT_TRUE(robot.set("start_heading", "180").ok());
   robot.reset(seed);
   return Observe(robot)[kForward];
 }
