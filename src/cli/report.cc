@@ -103,8 +103,17 @@ GroupErrors::GroupErrors(const Horde& horde) {
 
 void GroupErrors::sample(const Horde& horde, std::uint64_t step, bool record) {
   const std::size_t ng = labels_.size();
-  std::vector<double> returns(ng, 0.0), rmse(ng, 0.0), nr(ng, 0.0);
-  std::vector<std::size_t> n_rmse(ng, 0), n_nr(ng, 0);
+  // Scratch per group, sized once: sampling runs inside the step loop.
+  std::vector<double>& returns = g_returns_;
+  std::vector<double>& rmse = g_rmse_;
+  std::vector<double>& nr = g_nrmse_;
+  std::vector<std::size_t>& n_rmse = g_n_rmse_;
+  std::vector<std::size_t>& n_nr = g_n_nrmse_;
+  returns.assign(ng, 0.0);
+  rmse.assign(ng, 0.0);
+  nr.assign(ng, 0.0);
+  n_rmse.assign(ng, 0);
+  n_nr.assign(ng, 0);
   for (std::size_t d = 0; d < group_of_.size(); ++d) {
     const ReturnStats& r = horde.return_stats(d);
     const double c = static_cast<double>(r.count);

@@ -44,6 +44,8 @@ class GroupErrors {
   // Per demon, the last sample's sums: count, sum of squared errors, sum of
   // returns, sum of squared returns.
   std::vector<double> count_, sse_, sum_g_, sum_g2_;
+  std::vector<double> g_returns_, g_rmse_, g_nrmse_;  // scratch per group
+  std::vector<std::size_t> g_n_rmse_, g_n_nrmse_;
   std::string csv_;
 };
 

@@ -171,16 +171,6 @@ RobotInfo make_info() {
 // not chatter at rest: sign(v) above eps, v / eps below.
 double soft_sign(double v, double eps) { return std::clamp(v / eps, -1.0, 1.0); }
 
-Result<double> parse_number(std::string_view name, std::string_view value) {
-  double x = 0.0;
-  const char* end = value.data() + value.size();
-  auto [p, ec] = std::from_chars(value.data(), end, x);
-  if (ec != std::errc() || p != end || !std::isfinite(x))
-    return Status::InvalidArgument(
-        fmt::format("critterbot: setting \"{}\" must be a number, got \"{}\"", name, value));
-  return x;
-}
-
 }  // namespace
 
 Critterbot::Critterbot(std::unique_ptr<MujocoWorld> world)
@@ -194,8 +184,7 @@ Result<std::unique_ptr<Critterbot>> Critterbot::create(const RobotOptions& optio
   if (Status s = robot->configure(options); !s.ok()) return s;
   robot->build_commands();
   robot->physics_steps_ = robot->world_->steps_in(robot->time_step());
-  for (const auto& [name, value] : options.settings)
-    if (Status s = robot->set(name, value); !s.ok()) return s;
+  if (Status s = robot->apply_settings(options); !s.ok()) return s;
   robot->reset(options.seed);
   return robot;
 }
@@ -317,7 +306,7 @@ Status Critterbot::set(std::string_view name, std::string_view value) {
     return Status::Ok();
   }
   if (name == "start_x" || name == "start_y" || name == "start_heading") {
-    Result<double> x = parse_number(name, value);
+    Result<double> x = number_setting(name, value);
     if (!x.ok()) return x.status();
     if (name != "start_heading" && std::abs(x.value()) > kStartLimit)
       return Status::InvalidArgument(fmt::format(

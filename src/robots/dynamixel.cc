@@ -122,10 +122,7 @@ class Dynamixel final : public Robot {
     std::unique_ptr<Dynamixel> robot(new Dynamixel(std::move(world).value()));
     Status s = robot->bind();
     if (s.ok()) s = robot->configure(options);
-    for (const auto& [name, value] : options.settings) {
-      if (!s.ok()) break;
-      s = robot->set(name, value);
-    }
+    if (s.ok()) s = robot->apply_settings(options);
     if (!s.ok()) return s;
     robot->reset(options.seed);
     return std::unique_ptr<Robot>(std::move(robot));
@@ -171,14 +168,12 @@ class Dynamixel final : public Robot {
 
   Status set(std::string_view name, std::string_view value) override {
     if (name != "servo1_angle") return Robot::set(name, value);
-    double v = 0.0;
-    const char* end = value.data() + value.size();
-    const auto [ptr, ec] = std::from_chars(value.data(), end, v);
-    if (ec != std::errc() || ptr != end || !std::isfinite(v) || std::abs(v) > kServo1Limit)
+    Result<double> v = number_setting(name, value);
+    if (!v.ok()) return v.status();
+    if (std::abs(v.value()) > kServo1Limit)
       return Status::InvalidArgument(fmt::format(
-          "dynamixel: servo1_angle must be a number of radians in [-{1}, {1}], got \"{0}\"",
-          value, kServo1Limit));
-    servo1_goal_ = v;
+          "dynamixel: servo1_angle must be in [-{1}, {1}] rad, got {0}", v.value(), kServo1Limit));
+    servo1_goal_ = v.value();
     return Status::Ok();
   }
 

@@ -107,14 +107,6 @@ std::optional<std::pair<int, int>> parse_camera(std::string_view v) {
   return std::nullopt;
 }
 
-std::optional<double> parse_number(std::string_view v) {
-  double x = 0.0;
-  const char* end = v.data() + v.size();
-  auto [ptr, ec] = std::from_chars(v.data(), end, x);
-  if (ec != std::errc() || ptr != end || !std::isfinite(x)) return std::nullopt;
-  return x;
-}
-
 // To (-pi, pi].
 double wrap(double a) {
   a = std::remainder(a, 2.0 * kPi);
@@ -195,8 +187,7 @@ Result<std::unique_ptr<Kobuki>> Kobuki::make(const RobotOptions& options) {
   std::unique_ptr<Kobuki> k(new Kobuki(make_info(w, h), std::move(world).value(), w, h));
   if (Status s = k->find_ids(); !s.ok()) return s;
   if (Status s = k->configure(options); !s.ok()) return s;
-  for (const auto& [name, value] : options.settings)
-    if (Status s = k->set(name, value); !s.ok()) return s;
+  if (Status s = k->apply_settings(options); !s.ok()) return s;
   k->reset(options.seed);
   return k;
 }
@@ -431,10 +422,9 @@ Status Kobuki::set(std::string_view name, std::string_view value) {
         "kobuki: no setting \"{}\" (the settings: start_x, start_y, start_heading, camera, "
         "slide, gyro_drift)",
         name));
-  std::optional<double> x = parse_number(value);
-  if (!x)
-    return Status::InvalidArgument(
-        fmt::format("kobuki: {} must be a finite number, got \"{}\"", name, value));
+  const Result<double> parsed = number_setting(name, value);
+  if (!parsed.ok()) return parsed.status();
+  const double* x = &parsed.value();
   auto in_range = [&](double lo, double hi, const char* unit, const char* why) {
     if (*x >= lo && *x <= hi) return Status::Ok();
     return Status::InvalidArgument(fmt::format("kobuki: {} must be in [{:g}, {:g}] {}{}, got {:g}",

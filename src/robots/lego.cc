@@ -148,16 +148,6 @@ RobotInfo lego_info() {
   return info;
 }
 
-Result<double> parse_number(std::string_view name, std::string_view value) {
-  double v = 0.0;
-  const char* end = value.data() + value.size();
-  const auto [ptr, ec] = std::from_chars(value.data(), end, v);
-  if (ec != std::errc() || ptr != end || !std::isfinite(v))
-    return Status::InvalidArgument(
-        fmt::format("lego: {} must be a number, got \"{}\"", name, value));
-  return v;
-}
-
 class Lego final : public Robot {
  public:
   static Result<std::unique_ptr<Robot>> make(const RobotOptions& options) {
@@ -166,10 +156,7 @@ class Lego final : public Robot {
     std::unique_ptr<Lego> robot(new Lego(std::move(world).value()));
     Status s = robot->bind();
     if (s.ok()) s = robot->configure(options);
-    for (const auto& [name, value] : options.settings) {
-      if (!s.ok()) break;
-      s = robot->set(name, value);
-    }
+    if (s.ok()) s = robot->apply_settings(options);
     if (!s.ok()) return s;
     robot->reset(options.seed);
     return std::unique_ptr<Robot>(std::move(robot));
@@ -229,7 +216,7 @@ class Lego final : public Robot {
     }
     if (name != "start_x" && name != "start_y" && name != "start_heading")
       return Robot::set(name, value);
-    Result<double> v = parse_number(name, value);
+    Result<double> v = number_setting(name, value);
     if (!v.ok()) return v.status();
     double x = start_[0], y = start_[1], h = start_[2];
     if (name == "start_x") x = v.value();

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <charconv>
 #include <cmath>
 
 #include "robots/factories.h"
@@ -43,6 +44,22 @@ Status Robot::configure(const RobotOptions& o) {
         fmt::format("{}: noise must be a finite number >= 0, got {}", info_.name, o.noise));
   noise_ = o.noise;
   return Status::Ok();
+}
+
+Status Robot::apply_settings(const RobotOptions& options) {
+  for (const auto& [name, value] : options.settings)
+    if (Status s = set(name, value); !s.ok()) return s;
+  return Status::Ok();
+}
+
+Result<double> Robot::number_setting(std::string_view name, std::string_view value) const {
+  double x = 0.0;
+  const char* end = value.data() + value.size();
+  const auto [ptr, ec] = std::from_chars(value.data(), end, x);
+  if (ec != std::errc() || ptr != end || !std::isfinite(x))
+    return Status::InvalidArgument(fmt::format("{}: setting \"{}\" must be a number, got \"{}\"",
+                                               info_.name, name, value));
+  return x;
 }
 
 Status Robot::set(std::string_view name, std::string_view /*value*/) {

@@ -125,6 +125,17 @@ TEST_F(HordeRunRobot, ARecordedRunReplaysBitForBit) {
   EXPECT_EQ(Slurp(Path("live.csv.returns.csv")), Slurp(Path("replay.csv.returns.csv")));
   // The learned state, too (the checkpoints differ only in nothing).
   EXPECT_EQ(Slurp(Path("ck_live/horde.ckpt")), Slurp(Path("ck_replay/horde.ckpt")));
+  // A sidecar whose time step is not the horde's: a warning, and the same learning.
+  auto j = side;
+  j["time_step"] = 0.5;
+  std::ofstream(Path("run.json")) << j.dump();
+  ASSERT_EQ(Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " --out " +
+                    Path("replay2.csv"),
+                &out, &err),
+            0)
+      << err;
+  EXPECT_NE(err.find("steps every 0.5 s but"), std::string::npos) << err;
+  EXPECT_EQ(Slurp(Path("replay2.csv")), live);
 }
 
 TEST_F(HordeRunRobot, TheSameSeedGivesTheSameRunAndAnotherSeedAnother) {
@@ -142,6 +153,8 @@ TEST_F(HordeRunRobot, TheSameSeedGivesTheSameRunAndAnotherSeedAnother) {
       << err;
   EXPECT_EQ(Slurp(Path("a.csv")), Slurp(Path("b.csv")));
   EXPECT_NE(Slurp(Path("a.csv")), Slurp(Path("c.csv")));
+  // The robot's own event counters are reported.
+  EXPECT_NE(out.find("critterbot: physics_resets 0"), std::string::npos) << out;
 }
 
 TEST_F(HordeRunRobot, BadRobotOptionsAreNamed) {

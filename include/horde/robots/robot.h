@@ -123,6 +123,11 @@ class Robot {
   // factory. Settings are applied by the subclass with set().
   Robot(RobotInfo info);
   Status configure(const RobotOptions& options);
+  // Applies options.settings in order with set(); the first error.
+  Status apply_settings(const RobotOptions& options);
+  // A numeric setting's value: a finite number written in full, else
+  // InvalidArgument "<robot>: setting "<name>" must be a number, got ...".
+  Result<double> number_setting(std::string_view name, std::string_view value) const;
 
   // The noise scale of the options (0 = noiseless): multiply SensorInfo::noise.
   double noise_scale() const { return noise_; }
