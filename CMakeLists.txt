@@ -45,10 +45,15 @@ file(GLOB_RECURSE HORDE_SOURCES CONFIGURE_DEPENDS
 list(FILTER HORDE_SOURCES EXCLUDE REGEX ".*/src/cli/.*")
 # Files the binary carries (src/util/embedded.h): the robots' MJCF models, the
 # default horde of `horde run` and the report script.
+# The experiments' horde and sweep files and the plotting script are embedded
+# too (docs/experiments.md). Base names must be unique across these folders.
 file(GLOB HORDE_EMBEDDED_FILES CONFIGURE_DEPENDS
-     ${PROJECT_SOURCE_DIR}/src/robots/models/*.xml)
-list(APPEND HORDE_EMBEDDED_FILES ${PROJECT_SOURCE_DIR}/examples/hordes/critterbot.toml
-                                 ${PROJECT_SOURCE_DIR}/src/cli/report.py)
+     ${PROJECT_SOURCE_DIR}/src/robots/models/*.xml
+     ${PROJECT_SOURCE_DIR}/examples/hordes/*.toml
+     ${PROJECT_SOURCE_DIR}/examples/experiments/*.toml
+     ${PROJECT_SOURCE_DIR}/examples/sweeps/*.toml
+     ${PROJECT_SOURCE_DIR}/src/experiments/*.py)
+list(APPEND HORDE_EMBEDDED_FILES ${PROJECT_SOURCE_DIR}/src/cli/report.py)
 set(HORDE_EMBEDDED_CC ${PROJECT_BINARY_DIR}/generated/embedded_files.cc)
 string(REPLACE ";" "|" HORDE_EMBEDDED_LIST "${HORDE_EMBEDDED_FILES}")
 add_custom_command(

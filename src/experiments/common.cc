@@ -1,0 +1,83 @@
+#include "experiments/common.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <iostream>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "horde/questions/horde_file.h"
+#include "util/embedded.h"
+
+namespace horde::experiments {
+
+Result<std::string> shipped_text(std::string_view file) {
+  const std::optional<std::string_view> text = embedded_file(file);
+  if (!text) return Status::NotFound(fmt::format("no shipped file named \"{}\"", file));
+  return std::string(*text);
+}
+
+Result<HordeSpec> shipped_horde(std::string_view file) {
+  Result<std::string> text = shipped_text(file);
+  if (!text.ok()) return text.status();
+  return parse_horde_file(text.value(), std::string(file));
+}
+
+Result<SweepSpec> shipped_sweep(std::string_view file) {
+  Result<std::string> text = shipped_text(file);
+  if (!text.ok()) return text.status();
+  return parse_sweep_file(text.value(), std::string(file));
+}
+
+std::size_t worker_threads(const ExperimentOptions& options) {
+  if (options.threads > 0) return options.threads;
+  return std::max<std::size_t>(1, std::thread::hardware_concurrency());
+}
+
+Status parallel_for(std::size_t n, std::size_t threads,
+                    const std::function<Status(std::size_t)>& fn) {
+  threads = std::max<std::size_t>(1, std::min(threads, n));
+  std::atomic<std::size_t> next{0};
+  std::mutex mu;
+  Status first = Status::Ok();
+  auto work = [&] {
+    for (std::size_t i = next++; i < n; i = next++) {
+      Status s = fn(i);
+      if (!s.ok()) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (first.ok()) first = std::move(s);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  return first;
+}
+
+void progress(const ExperimentOptions& options, std::string_view name, std::string_view line) {
+  if (!options.progress) return;
+  std::cerr << fmt::format("horde experiment {}: {}\n", name, line);
+}
+
+double mean(std::span<const double> v) {
+  if (v.empty()) return std::nan("");
+  double s = 0.0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+double standard_error(std::span<const double> v) {
+  if (v.size() < 2) return 0.0;
+  const double m = mean(v);
+  double ss = 0.0;
+  for (double x : v) ss += (x - m) * (x - m);
+  return std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
+}
+
+}  // namespace horde::experiments

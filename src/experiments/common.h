@@ -1,0 +1,44 @@
+// What the experiments share: their shipped files, worker threads, progress
+// lines and the statistics the papers report.
+#ifndef HORDE_SRC_EXPERIMENTS_COMMON_H_
+#define HORDE_SRC_EXPERIMENTS_COMMON_H_
+
+#include <cstddef>
+#include <functional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "horde/experiments/experiment.h"
+#include "horde/experiments/sweep.h"
+#include "horde/questions/horde_spec.h"
+#include "horde/util/status.h"
+
+namespace horde::experiments {
+
+// The horde file or sweep file shipped in examples/ under this base name
+// ("time_to_stop.toml"), parsed; it is embedded in the binary, so experiments
+// run from any directory.
+Result<HordeSpec> shipped_horde(std::string_view file);
+Result<SweepSpec> shipped_sweep(std::string_view file);
+// Its text, for reports that quote it.
+Result<std::string> shipped_text(std::string_view file);
+
+// options.threads, or every core when it is 0 (at least 1).
+std::size_t worker_threads(const ExperimentOptions& options);
+
+// Runs fn(0) .. fn(n-1) on up to `threads` threads and returns the first
+// failure (the rest still finish). fn must be safe to call concurrently.
+Status parallel_for(std::size_t n, std::size_t threads,
+                    const std::function<Status(std::size_t)>& fn);
+
+// Prints "horde experiment NAME: line" on stderr when options.progress.
+void progress(const ExperimentOptions& options, std::string_view name, std::string_view line);
+
+// Mean and standard error (sample sd / sqrt(n); 0 for n < 2).
+double mean(std::span<const double> v);
+double standard_error(std::span<const double> v);
+
+}  // namespace horde::experiments
+
+#endif  // HORDE_SRC_EXPERIMENTS_COMMON_H_
