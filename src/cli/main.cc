@@ -13,6 +13,7 @@
 #include "cli/bench.h"
 #include "cli/check.h"
 #include "cli/common.h"
+#include "cli/experiment.h"
 #include "cli/learn.h"
 #include "cli/robots.h"
 #include "cli/run.h"
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
         horde::cli::add_check_command(app),
         horde::cli::add_run_command(app),
         horde::cli::add_robots_command(app),
+        horde::cli::add_experiment_command(app),
     };
     try {
       app.parse(argc, argv);

@@ -10,16 +10,10 @@
 #include <map>
 
 #include "util/embedded.h"
+#include "util/process.h"
 
 namespace horde::cli {
 namespace {
-
-// Quotes a string for POSIX sh.
-std::string sh_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 std::string csv_quote(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -33,14 +27,6 @@ Status write_file(const std::string& path, const std::string& text) {
   out << text;
   if (!out) return Status::IOError(path + ": cannot write");
   return Status::Ok();
-}
-
-std::string python() {
-  if (const char* p = std::getenv("HORDE_PYTHON"); p != nullptr && *p != '\0') return p;
-  // The python3 on PATH may be a build without numpy (pyenv): Debian's first.
-  std::error_code ec;
-  if (std::filesystem::exists("/usr/bin/python3", ec)) return "/usr/bin/python3";
-  return "python3";
 }
 
 }  // namespace
@@ -191,7 +177,7 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
   const std::string script_path = (dir / ".report.py").string();
   if (Status s = write_file(script_path, std::string(script.value_or(""))); !s.ok()) return s;
   const std::string cmd = fmt::format(
-      "{} {} --dir {} --title {} --predictions {} --returns {} > {} 2>&1", sh_quote(python()),
+      "{} {} --dir {} --title {} --predictions {} --returns {} > {} 2>&1", sh_quote(python_interpreter()),
       sh_quote(script_path), sh_quote(in.dir), sh_quote(in.title), sh_quote(in.predictions_csv),
       sh_quote(in.returns_csv), sh_quote((dir / ".report.log").string()));
   const int rc = std::system(cmd.c_str());
@@ -209,9 +195,9 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
   std::string md = fmt::format("# {}\n\nThe plots could not be made ({} failed: see "
                                ".report.log). The numbers are in demons.csv (every demon's "
                                "error) and group_errors.csv (each group's error over time).\n",
-                               in.title, python());
+                               in.title, python_interpreter());
   if (Status s = write_file((dir / "report.md").string(), md); !s.ok()) return s;
-  return fmt::format("the report has no plots: {} {} failed (see {}): {}", python(), "report.py",
+  return fmt::format("the report has no plots: {} {} failed (see {}): {}", python_interpreter(), "report.py",
                      (dir / ".report.log").string(), log.substr(0, 300));
 }
 
