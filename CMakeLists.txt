@@ -43,6 +43,8 @@ file(GLOB_RECURSE HORDE_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/*.cc)
 # The command line is the executable's, not the library's.
 list(FILTER HORDE_SOURCES EXCLUDE REGEX ".*/src/cli/.*")
+# The Python bindings are a module of their own (the block at the end).
+list(FILTER HORDE_SOURCES EXCLUDE REGEX ".*/src/python/.*")
 # Files the binary carries (src/util/embedded.h): the robots' MJCF models, the
 # default horde of `horde run` and the report script.
 # The experiments' horde and sweep files and the plotting script are embedded
@@ -112,5 +114,44 @@ if(HORDE_BUILD_BENCH)
     add_executable(horde_bench ${HORDE_BENCH_SOURCES})
     target_compile_options(horde_bench PRIVATE ${HORDE_WARNINGS})
     target_link_libraries(horde_bench PRIVATE horde_core benchmark::benchmark)
+  endif()
+endif()
+
+# ---- the Python module (issue 6) ---------------------------------------------
+# `import horde` from Debian's Python: a pybind11 module over horde_core,
+# written to ${PROJECT_BINARY_DIR}/python (put that on PYTHONPATH;
+# docs/python.md). Not built with HORDE_SANITIZE: an extension module under
+# AddressSanitizer needs libasan preloaded into the interpreter itself.
+option(HORDE_BUILD_PYTHON "Build the Python module horde (pybind11)" ON)
+if(HORDE_BUILD_PYTHON AND HORDE_SANITIZE)
+  message(STATUS "horde: the Python module is not built under HORDE_SANITIZE (docs/python.md)")
+elseif(HORDE_BUILD_PYTHON)
+  find_package(Python COMPONENTS Interpreter Development REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  file(GLOB HORDE_PYTHON_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/python/*.cc)
+  # NO_EXTRAS: no link-time optimisation, which would lengthen every build.
+  pybind11_add_module(horde_python NO_EXTRAS ${HORDE_PYTHON_SOURCES})
+  set_target_properties(horde_python PROPERTIES OUTPUT_NAME horde
+                        LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+  # -O2: pybind11 code is slow to compile and its speed is in the library.
+  # -Wno-null-dereference: g++ 12 reports pybind11's own clear_patients()
+  # (detail/class.h), inlined into every module file, as a null dereference.
+  target_compile_options(horde_python PRIVATE ${HORDE_WARNINGS} -Wno-null-dereference
+                                              $<$<CONFIG:Release>:-O2>)
+  target_include_directories(horde_python PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(horde_python PRIVATE horde_core tomlplusplus::tomlplusplus
+                                             muparser::muparser)
+  # The library's symbols stay inside the module.
+  target_link_options(horde_python PRIVATE -Wl,--exclude-libs,ALL)
+  if(HORDE_BUILD_TESTS)
+    file(GLOB HORDE_PYTHON_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/python/test_*.py)
+    foreach(test_file ${HORDE_PYTHON_TESTS})
+      get_filename_component(test_name ${test_file} NAME_WE)
+      add_test(NAME python.${test_name}
+               COMMAND ${Python_EXECUTABLE} -m pytest ${test_file} -q -p no:cacheprovider
+               WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+      set_tests_properties(python.${test_name} PROPERTIES ENVIRONMENT
+          "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;HORDE_BINARY=$<TARGET_FILE:horde>;HORDE_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
+    endforeach()
   endif()
 endif()

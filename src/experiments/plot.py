@@ -99,8 +99,15 @@ def draw_series(ax, s):
             ax.fill_between(xs, lo, hi, alpha=0.2, color=line[0].get_color(), linewidth=0)
 
 
+# Ten colours, then the same ten dashed: the thesis' figures show up to ten
+# learners at once, and tab10 alone would repeat a colour.
+_CYCLE = matplotlib.cycler(color=list(matplotlib.colormaps["tab10"].colors) * 2) + \
+    matplotlib.cycler(linestyle=["-"] * 10 + ["--"] * 10)
+
+
 def draw(spec):
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
+    ax.set_prop_cycle(_CYCLE)
     for s in spec["series"]:
         draw_series(ax, s)
     for v in spec.get("vlines", []):

@@ -162,7 +162,10 @@ Status Report::finish(bool plots) {
     // the figures later with `python3 plot.py plots.json`.
     const std::string script(embedded_file("plot.py").value_or(""));
     if (Status s = write_file(path("plot.py"), script); !s.ok()) return s;
-    const std::string log = path(".plot.log");
+    // Absolute: the command changes directory before it writes the log.
+    std::error_code abs_ec;
+    const std::string log =
+        std::filesystem::absolute(path(".plot.log"), abs_ec).string();
     const std::string cmd = fmt::format("cd {} && {} plot.py plots.json > {} 2>&1",
                                         sh_quote(dir_), sh_quote(python_interpreter()),
                                         sh_quote(log));

@@ -113,6 +113,27 @@ TEST(Report, DrawsPlotsFromTheCsvsWithSplitsFiltersAndBands) {
   EXPECT_TRUE(std::filesystem::exists(dir / "plot.py"));  // to redraw by hand
 }
 
+TEST(Report, DrawsPlotsInARelativeDirectory) {
+  if (!HaveMatplotlib()) GTEST_SKIP() << "matplotlib is not installed for /usr/bin/python3";
+  const std::filesystem::path root = FreshDir("report_relative");
+  std::filesystem::create_directories(root);
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(root);
+  Status s = Status::Ok();
+  {
+    Report report = Report::create("rel/out", "Relative").value();
+    Table t({"step", "msre"});
+    t.add({1.0, 2.0});
+    t.add({2.0, 1.0});
+    s = report.write_csv("c.csv", t);
+    report.plot({.file = "c.png", .series = {{.csv = "c.csv", .x = "step", .y = "msre"}}});
+    if (s.ok()) s = report.finish(/*plots=*/true);
+  }
+  std::filesystem::current_path(cwd);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_TRUE(std::filesystem::exists(root / "rel" / "out" / "c.png"));
+}
+
 TEST(Report, APlotOfAMissingColumnFailsNamingTheColumn) {
   if (!HaveMatplotlib()) GTEST_SKIP() << "matplotlib is not installed for /usr/bin/python3";
   const std::filesystem::path dir = FreshDir("report_bad_column");

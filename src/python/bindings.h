@@ -1,0 +1,139 @@
+// What the parts of the Python module `horde` share: turning a Status into a
+// Python exception (in one place, as the CLI turns it into an exit code in
+// one place), reading feature vectors and numbers from Python objects, and
+// the functions that register each concept on the module.
+//
+// The module is split by concept, one translation unit each: learners.cc
+// (horde.Learner, horde.ControlLearner), tiles.cc (the tiles3 API, the hashed
+// coder, horde.TileCoder), horde.cc (horde.Horde), robots.cc (horde.make_env).
+// docs/python.md is the user guide.
+#ifndef HORDE_SRC_PYTHON_BINDINGS_H_
+#define HORDE_SRC_PYTHON_BINDINGS_H_
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "horde/features/sparse_vector.h"
+#include "horde/util/status.h"
+
+namespace horde::python {
+
+namespace py = pybind11;
+
+// ---- errors --------------------------------------------------------------------
+
+// Raises `type` (a Python exception class) with `message`.
+[[noreturn]] void raise(PyObject* type, const std::string& message);
+
+// Where a failed Status came from: a file operation maps NotFound to
+// FileNotFoundError rather than KeyError.
+enum class StatusContext { kValue, kFile };
+
+// Raises the Python exception of a failed status, with its message unchanged:
+// InvalidArgument -> ValueError, NotFound -> KeyError (FileNotFoundError for
+// a file), Corruption -> horde.CorruptionError (a ValueError), IOError ->
+// OSError, Diverged -> horde.DivergedError (an ArithmeticError).
+// REQUIRES: !status.ok().
+[[noreturn]] void raise_status(const Status& status, StatusContext context = StatusContext::kValue);
+
+// Returns r's value, or raises its status.
+template <typename T>
+T value_or_raise(Result<T> r, StatusContext context = StatusContext::kValue) {
+  if (!r.ok()) raise_status(r.status(), context);
+  return std::move(r).value();
+}
+
+// The module's own exception classes, created in module.cc.
+PyObject* diverged_error();
+PyObject* corruption_error();
+
+// ---- numbers ---------------------------------------------------------------------
+
+// float(value), raising TypeError "FIELD: expected a number, got TYPE".
+double number(py::handle value, std::string_view field);
+// number() that must be finite (ValueError "FIELD = nan: expected a finite number").
+double finite_number(py::handle value, std::string_view field);
+// A number in [0, 1] (ValueError "FIELD = 2 is out of range: expected a number in [0, 1]").
+double unit_number(py::handle value, std::string_view field);
+// An integer (anything with __index__), raising TypeError "FIELD: expected an
+// integer, got TYPE" or ValueError when it does not fit 64 bits.
+std::int64_t integer(py::handle value, std::string_view field);
+// One number per demon: a scalar (every demon the same) or a sequence of n.
+void per_demon(py::handle value, std::string_view field, std::size_t n, std::vector<double>* out);
+
+// A path given as str or os.PathLike (os.fspath), as a string.
+std::string path_of(py::handle path);
+
+// ---- feature vectors ---------------------------------------------------------------
+
+// A set of feature indices for finding duplicates in O(listed) time: one bit
+// per feature, set while a vector is read and cleared after.
+class IndexSet {
+ public:
+  // Returns false if i was already in the set. REQUIRES: i < the size set by resize().
+  bool insert(FeatureIndex i) {
+    std::uint64_t& word = bits_[i >> 6];
+    const std::uint64_t bit = std::uint64_t{1} << (i & 63);
+    if ((word & bit) != 0) return false;
+    word |= bit;
+    return true;
+  }
+  void erase(std::span<const FeatureIndex> indices) {
+    for (FeatureIndex i : indices) bits_[i >> 6] &= ~(std::uint64_t{1} << (i & 63));
+  }
+  void resize(std::size_t n_features) { bits_.assign((n_features + 63) / 64, 0); }
+  bool empty() const { return bits_.empty(); }
+
+ private:
+  std::vector<std::uint64_t> bits_;  // (ceil(n_features / 64))
+};
+
+// One feature vector read from Python into buffers it owns and reuses, so
+// that reading the same shape again allocates nothing. Accepted forms (the
+// transition log's, plus numpy's):
+//   None or []                      the zero vector
+//   [0, 7, 12] / an integer array   active indices of a binary vector
+//   (indices, values)               a real-valued vector
+//   [[0, 2.0], [7, 1.0]] / (k, 2)   [index, value] pairs
+//   a float or bool array of n_features entries: a dense vector (its non-zeros)
+// Every index must be in [0, n_features) and listed once; every value finite.
+// Errors name `field`: "x: feature index 12 is out of range: ...".
+class FeatureInput {
+ public:
+  void read(py::handle x, std::string_view field, std::size_t n_features, IndexSet* seen);
+  SparseView view() const {
+    return SparseView{indices_,
+                      binary_ ? std::span<const double>{} : std::span<const double>{values_}};
+  }
+
+ private:
+  void read_indices(py::handle x, std::string_view field, std::size_t n_features);
+  void read_array(const py::array& a, std::string_view field, std::size_t n_features);
+  void read_pairs(const py::array& a, std::string_view field, std::size_t n_features);
+  void read_dense(const py::array& a, std::string_view field, std::size_t n_features);
+  void add_index(std::int64_t i, std::string_view field, std::size_t n_features);
+  void check_values(std::string_view field) const;
+  void check_distinct(std::string_view field, std::size_t n_features, IndexSet* seen) const;
+
+  std::vector<FeatureIndex> indices_;
+  std::vector<double> values_;  // one per index unless binary_
+  bool binary_ = true;
+};
+
+// ---- the module's parts ------------------------------------------------------------
+
+void add_learners(py::module_& m);
+void add_tiles(py::module_& m);
+void add_horde(py::module_& m);
+void add_robots(py::module_& m);
+
+}  // namespace horde::python
+
+#endif  // HORDE_SRC_PYTHON_BINDINGS_H_

@@ -1,0 +1,207 @@
+"""horde.Horde: loaded from a file, text, a dict or the built-in hordes; the
+same predictions as `horde run --log` on the same log; a horde on a robot;
+checkpoints; errors with the CLI's messages."""
+import csv
+
+import numpy as np
+import pytest
+
+import horde
+from conftest import REPO
+
+HORDES = REPO / "examples" / "hordes"
+
+SMALL = {
+    "clock": {"step": 0.1},
+    "actions": {"names": ["left", "right"]},
+    "signal": [{"name": "x"}, {"name": "y", "missing": "hold"}],
+    "feature_set": [{"name": "f", "component": [
+        {"type": "tiles", "inputs": [{"signal": "x", "min": 0, "max": 1, "tiles": 4},
+                                     {"signal": "y", "min": 0, "max": 1, "tiles": 4}],
+         "tilings": 4},
+        {"type": "bias"}]}],
+    "policy": [{"name": "u", "uniform": True}, {"name": "l", "action": "left"}],
+    "behaviour": {"policy": "u"},
+    "demon": [
+        {"name": "x_soon", "policy": "u", "features": "f", "cumulant": "x", "gamma": 0.9,
+         "lambda": 0.5, "learner": {"algorithm": "td", "alpha": 0.05}},
+        {"name": "y_if_left", "policy": "l", "features": "f", "cumulant": "y", "gamma": 0.5,
+         "lambda": 0.0, "learner": {"algorithm": "gtd", "alpha": 0.05, "eta": 0.1}},
+    ],
+}
+
+
+def random_stream(n=200, seed=1):
+    rng = np.random.default_rng(seed)
+    return [(rng.random(2), int(rng.integers(2))) for _ in range(n)]
+
+
+def feed(h, stream):
+    out = []
+    for obs, a in stream:
+        h.step(obs, a, 0.5)
+        out.append(h.predictions())
+    return np.array(out)
+
+
+def test_sources_dict_text_and_file(tmp_path):
+    by_dict = horde.Horde(spec=SMALL)
+    text = horde.horde_toml(SMALL)
+    by_text = horde.Horde(text=text, name="small.toml")
+    (tmp_path / "small.toml").write_text(text)
+    by_path = horde.Horde(tmp_path / "small.toml")
+    assert by_dict.sensors == ["x", "y"] and by_dict.actions == ["left", "right"]
+    assert by_dict.demon_names == ["x_soon", "y_if_left"] and by_dict.n_demons == 2
+    assert by_text.file == "small.toml"
+    stream = random_stream()
+    p = feed(by_dict, stream)
+    np.testing.assert_array_equal(p, feed(by_text, stream))
+    np.testing.assert_array_equal(p, feed(by_path, stream))
+    assert p.shape == (200, 2) and np.all(np.isfinite(p)) and np.any(p != 0)
+    assert by_dict.counters["updates"] == 199
+
+
+def test_builtin_hordes():
+    assert "critterbot.toml" in horde.builtin_hordes()
+    h = horde.Horde(builtin="critterbot.toml")
+    assert h.n_demons == 1099 and len(h.sensors) == 33
+    assert h.file == "(built in) critterbot.toml"
+
+
+def test_dict_and_array_observations_agree():
+    a, b = horde.Horde(spec=SMALL), horde.Horde(spec=SMALL)
+    b.observation_names = ["z", "y", "x"]  # a robot's order, with a sensor the horde ignores
+    for obs, act in random_stream(50):
+        a.step({"x": obs[0], "y": obs[1], "unused": 3.0}, ["left", "right"][act], 0.5)
+        b.step(np.array([7.0, obs[1], obs[0]]), act, 0.5)
+        np.testing.assert_array_equal(a.predictions(), b.predictions())
+        np.testing.assert_array_equal(a.values(), b.values())
+    out = np.empty(2)
+    assert a.predictions(out=out) is not None and np.array_equal(out, a.predictions())
+    np.testing.assert_array_equal(a.weights("x_soon"), b.weights(0))
+
+
+def read_log(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    header, rows = rows[0], rows[1:]
+    sensors = np.array([[float(v) for v in r[3:]] for r in rows])
+    return header[3:], [r[1] for r in rows], [float(r[2]) for r in rows], sensors
+
+
+def test_same_predictions_as_horde_run_on_a_log(cli, tmp_path):
+    """1,099 demons on 300 recorded Critterbot steps, through Python and through
+    `horde run --log`: the CLI writes predictions with 9 significant digits."""
+    hordefile = HORDES / "critterbot.toml"
+    log = tmp_path / "run.csv"
+    rc, _, err = cli("run", hordefile, "--robot", "critterbot", "--steps", 300, "--record", log,
+                     "--quiet")
+    assert rc == 0, err
+    demons = ["time_to_obstacle", "time_to_stop", "ir0_in_8", "light0_if_left_3", "max_light0"]
+    rc, _, err = cli("run", hordefile, "--log", log, "--out", tmp_path / "pred.csv", "--demons",
+                     ",".join(demons), "--quiet")
+    assert rc == 0, err
+    with open(tmp_path / "pred.csv") as f:
+        expected = np.array([[float(v) for v in r[2:]] for r in list(csv.reader(f))[1:]])
+
+    h = horde.Horde(hordefile)
+    names, actions, b, sensors = read_log(log)
+    h.observation_names = names
+    index = [h.demon_index(d) for d in demons]
+    got = []
+    for obs, a, p in zip(sensors, actions, b):
+        h.step(obs, a, p)
+        got.append(h.predictions()[index])
+    assert len(got) == len(expected) == 300
+    np.testing.assert_allclose(np.array(got), expected, rtol=1e-8, atol=1e-9)
+
+
+def run_on_robot(h, env, steps, seed):
+    """The horde's behaviour on the robot, sampled with numpy."""
+    rng = np.random.default_rng(seed)
+    h.observation_names = env.observation_space.names
+    obs, _ = env.reset(seed=seed)
+    predictions = []
+    for _ in range(steps):
+        h.observe(obs)
+        probs = h.behaviour()
+        if probs is None:
+            probs = np.full(len(h.actions), 1 / len(h.actions))
+        a = int(rng.choice(len(probs), p=probs))
+        h.act(a, probs[a])
+        predictions.append(h.predictions())
+        obs, *_ = env.step(h.actions[a])
+    return np.array(predictions)
+
+
+def test_a_horde_on_a_robot():
+    def once():
+        h = horde.Horde(builtin="critterbot.toml")
+        h.track_returns(["ir0_in_8", "time_to_obstacle"])
+        env = horde.make_env("critterbot", time_step=h.time_step, seed=2)
+        return h, run_on_robot(h, env, 300, seed=2)
+
+    h, p = once()
+    _, again = once()
+    np.testing.assert_array_equal(p, again)  # repeatable for a seed
+    assert p.shape == (300, 1099) and np.all(np.isfinite(p))
+    assert h.counters["updates"] == 299
+    r = h.completed_returns()
+    k = h.demon_index("ir0_in_8")
+    assert np.count_nonzero(r["demon"] == k) > 100
+    assert set(r["demon"].tolist()) <= {k, h.demon_index("time_to_obstacle")}
+    assert len(r["prediction"]) == len(r["return"]) == len(r["closed_at"]) == len(r["t"])
+    assert len(h.completed_returns()["t"]) == 0  # taken
+    assert h.return_stats("ir0_in_8")["count"] > 100
+
+
+def test_checkpoint_round_trip(tmp_path):
+    stream = random_stream(300, seed=3)
+    a = horde.Horde(spec=SMALL)
+    feed(a, stream[:150])
+    a.save(tmp_path / "h.ckpt")
+    b = horde.Horde(spec=SMALL)
+    b.restore(tmp_path / "h.ckpt")
+    np.testing.assert_array_equal(feed(a, stream[150:]), feed(b, stream[150:]))
+    other = dict(SMALL, demon=SMALL["demon"][:1])
+    with pytest.raises(ValueError):
+        horde.Horde(spec=other).restore(tmp_path / "h.ckpt")
+    with pytest.raises(FileNotFoundError):
+        b.restore(tmp_path / "none.ckpt")
+
+
+def test_horde_file_errors_have_the_cli_messages(cli, tmp_path):
+    bad = dict(SMALL, demon=[dict(SMALL["demon"][0], cumulant="xx + 1")])
+    path = tmp_path / "bad.toml"
+    path.write_text(horde.horde_toml(bad))
+    rc, _, err = cli("check", path)
+    assert rc == 2
+    with pytest.raises(ValueError) as e:
+        horde.Horde(path)
+    assert str(e.value) == err.strip().removeprefix("horde check: ")
+    assert 'unknown signal or demon "xx"' in str(e.value)
+    with pytest.raises(FileNotFoundError, match="cannot open the horde file"):
+        horde.Horde(tmp_path / "none.toml")
+
+
+def test_bad_arguments():
+    h = horde.Horde(spec=SMALL)
+    with pytest.raises(TypeError, match="exactly one of"):
+        horde.Horde()
+    with pytest.raises(KeyError, match="no built-in horde file"):
+        horde.Horde(builtin="nope.toml")
+    with pytest.raises(KeyError, match=r'observation has no sensor "y"'):
+        h.step({"x": 0.5}, 0, 0.5)
+    with pytest.raises(ValueError, match=r"observation: 3 readings, but the horde reads 2"):
+        h.step([0.1, 0.2, 0.3], 0, 0.5)
+    with pytest.raises(ValueError, match=r'action "up" is not an action of <dict>'):
+        h.step([0.1, 0.2], "up", 0.5)
+    with pytest.raises(ValueError, match=r"behaviour_probability = 0 is out of range"):
+        h.step([0.1, 0.2], 0, 0.0)
+    with pytest.raises(KeyError, match=r'no demon "x_son" in <dict> \(did you mean "x_soon"'):
+        h.weights("x_son")
+    with pytest.raises(KeyError, match="observation_names has no sensor"):
+        h.observation_names = ["x"]
+    with pytest.raises(TypeError, match="cannot be written in a horde file"):
+        horde.Horde(spec=dict(SMALL, clock={"step": None}))
+    assert h.counters["observations"] == 0  # nothing was learned from a bad step
