@@ -17,6 +17,7 @@
 #include "cli/learn.h"
 #include "cli/robots.h"
 #include "cli/run.h"
+#include "cli/sweep.h"
 
 int main(int argc, char** argv) {
   using horde::cli::Subcommand;
@@ -31,6 +32,7 @@ int main(int argc, char** argv) {
         horde::cli::add_run_command(app),
         horde::cli::add_robots_command(app),
         horde::cli::add_experiment_command(app),
+        horde::cli::add_sweep_command(app),
     };
     try {
       app.parse(argc, argv);

@@ -1,0 +1,60 @@
+// `horde sweep`, run as a process: the task list, and a bad sweep file's
+// exit code and file:line:column message. (The runner itself is tested with
+// a toy task in tests/experiments/sweep_test.cc.)
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "cli/cli_test_util.h"
+
+namespace horde {
+namespace {
+
+using testing::RunHorde;
+using testing::TempDir;
+
+TEST(SweepCli, ListTasksListsTheThesisTasks) {
+  const testing::CommandResult r = RunHorde("sweep --list-tasks");
+  EXPECT_EQ(r.rc, 0) << r.err;
+  for (const char* task : {"thesis-dynamixel", "thesis-collision", "thesis-time-to-align"})
+    EXPECT_NE(r.out.find(task), std::string::npos) << task << "\n" << r.out;
+}
+
+TEST(SweepCli, BadSweepFileExitsTwoWithItsPosition) {
+  TempDir dir;
+  const std::string file = dir.Write("bad.toml", R"(task = "thesis-dynamixel"
+runs = 2
+[[learner]]
+algorithm = "td"
+beta = [0.5]
+)");
+  const testing::CommandResult r =
+      RunHorde("sweep " + file + " --out " + (dir.path() / "out").string() + " --quiet");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("horde sweep: " + file + ":5:1: td does not read parameter \"beta\""),
+            std::string::npos)
+      << r.err;
+}
+
+TEST(SweepCli, UnknownTaskIsReportedAtItsPosition) {
+  TempDir dir;
+  const std::string file = dir.Write("task.toml",
+                                     "runs = 1\ntask = \"nope\"\n[[learner]]\n"
+                                     "algorithm = \"td\"\nalpha = [0.1]\n");
+  const testing::CommandResult r = RunHorde("sweep " + file + " --quiet");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find(file + ":2:8: unknown sweep task \"nope\": expected one of "
+                              "thesis-dynamixel"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST(SweepCli, MissingFileAndMissingArgumentAreUsageErrors) {
+  EXPECT_EQ(RunHorde("sweep /nonexistent/sweep.toml").rc, 2);
+  const testing::CommandResult r = RunHorde("sweep");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("--list-tasks"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace horde
