@@ -42,8 +42,8 @@ int list_tasks() {
 }
 
 // The sweep file's text: the path, or else a sweep shipped in the binary
-// under that base name (examples/sweeps/), so `horde sweep thesis-dynamixel.toml`
-// works from any directory.
+// under that base name (examples/sweeps/), so `horde sweep thesis-dynamixel` and
+// `horde sweep thesis-dynamixel.toml` work from any directory.
 Result<std::string> sweep_text(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_regular_file(path, ec)) {
@@ -53,8 +53,12 @@ Result<std::string> sweep_text(const std::string& path) {
     if (!in) return Status::IOError(fmt::format("{}: cannot read the sweep file", path));
     return s.str();
   }
-  Result<std::string> shipped = experiments::shipped_text(path);
-  if (shipped.ok() && path.size() > 5 && path.ends_with(".toml")) return shipped;
+  // A shipped sweep by its base name, with or without ".toml".
+  if (path.find('/') == std::string::npos && !path.empty()) {
+    const std::string name = path.ends_with(".toml") ? path : path + ".toml";
+    Result<std::string> shipped = experiments::shipped_text(name);
+    if (shipped.ok()) return shipped;
+  }
   return Status::IOError(
       fmt::format("{}: cannot open the sweep file (no such file, and no shipped sweep of that "
                   "name)",
@@ -168,7 +172,7 @@ Subcommand add_sweep_command(CLI::App& app) {
       "results table and plots (docs/sweeps.md)");
   cmd->add_option(
       "sweepfile", f->file,
-      "the sweep file (TOML), or the name of a shipped one, e.g. thesis-dynamixel.toml");
+      "the sweep file (TOML), or the name of a shipped one, e.g. thesis-dynamixel");
   cmd->add_option("--out", f->out, "output directory (default: sweep-<task>); rerun to resume");
   cmd->add_option("--threads", f->threads, "worker threads (default: every core)")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1024}));

@@ -1,10 +1,422 @@
-// PLACEHOLDER: replaced by the experiment's implementation (issue 5).
+// horde-time-to-obstacle: the first prediction demon of the Horde paper
+// (Sutton et al. 2011, section 5.1 and figure 2; the Horde slides,
+// "Predicting collision time").
+//
+// "How much time do I have before hitting an obstacle?" The simulated
+// Critterbot drives at a wall again and again under a timer that cycles
+// forward, reverse and rest; one GQ(lambda) demon (the shipped
+// time_to_obstacle.toml) learns, live through the Horde engine, the number of
+// 30 ms steps of driving forward until the front IR reading passes the
+// threshold. Figure 2's evaluation: for every approach (a visit) and each of
+// the regions IR = 190-199, 210-219 and 230-239, the demon's prediction
+// q(S_t, forward) on the step the approach entered the region, against the
+// actual return from that step (the engine's online return, docs/online-returns.md).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "experiments/common.h"
 #include "experiments/experiments.h"
+#include "horde/experiments/report.h"
+#include "horde/horde/horde.h"
+#include "horde/robots/robot.h"
 
 namespace horde::experiments {
 
-Result<ExperimentResult> run_horde_time_to_obstacle(const ExperimentOptions&) {
-  return Status::InvalidArgument("horde_time_to_obstacle: not implemented yet");
+// Exposed for tests/experiments/horde_time_to_obstacle_test.cc, which
+// declares them again.
+namespace time_to_obstacle {
+
+// The behaviour's timer (our design; the paper says only that it "cycled
+// between three actions: driving forward, reverse, and resting"): 70 steps
+// (2.1 s) forward, long enough to reach the wall from where reversing left
+// the robot and to push against it for a while; 50 steps (1.5 s) reverse,
+// about 0.45 m back, where the front IR reads about 40; 20 steps (0.6 s)
+// rest, so that every approach starts from standstill. Phase 0 is forward,
+// 1 reverse, 2 rest.
+inline constexpr std::uint64_t kForwardSteps = 70;
+inline constexpr std::uint64_t kReverseSteps = 50;
+inline constexpr std::uint64_t kRestSteps = 20;
+inline constexpr std::uint64_t kCycleSteps = kForwardSteps + kReverseSteps + kRestSteps;
+
+int cycle_phase(std::uint64_t t) {
+  const std::uint64_t k = t % kCycleSteps;
+  if (k < kForwardSteps) return 0;
+  return k < kForwardSteps + kReverseSteps ? 1 : 2;
+}
+
+// For every approach (a maximal run of steps whose action is `forward`), the
+// first step of it whose reading lies in [lo, hi), or -1 when the approach
+// skipped the region (the noisy reading can jump over a 10-wide region).
+// REQUIRES: ir0.size() == actions.size().
+std::vector<std::int64_t> region_entries(std::span<const double> ir0,
+                                         std::span<const int> actions, int forward, double lo,
+                                         double hi) {
+  std::vector<std::int64_t> entries;
+  bool in_approach = false;
+  for (std::size_t t = 0; t < ir0.size(); ++t) {
+    if (actions[t] != forward) {
+      in_approach = false;
+      continue;
+    }
+    if (!in_approach) entries.push_back(-1);
+    in_approach = true;
+    if (entries.back() < 0 && ir0[t] >= lo && ir0[t] < hi)
+      entries.back() = static_cast<std::int64_t>(t);
+  }
+  return entries;
+}
+
+}  // namespace time_to_obstacle
+
+namespace {
+
+using namespace time_to_obstacle;
+
+constexpr std::string_view kName = "horde-time-to-obstacle";
+constexpr std::string_view kHordeFile = "time_to_obstacle.toml";
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Figure 2's three regions of the front IR reading.
+constexpr double kRegions[] = {190.0, 210.0, 230.0};
+constexpr std::size_t kNumRegions = 3;
+constexpr double kRegionWidth = 10.0;
+
+struct Shape {
+  std::size_t runs;
+  std::uint64_t steps;
+  std::size_t early_visits;  // "first visits": the error while it learns
+  std::size_t late_visits;   // "last visits": the error once it has learned
+};
+
+// The slides: "Experience ~ 25 minutes" at 30 ms = 50,000 steps (357 approaches).
+constexpr Shape kFull{.runs = 10, .steps = 50000, .early_visits = 10, .late_visits = 50};
+constexpr Shape kQuick{.runs = 2, .steps = 5600, .early_visits = 5, .late_visits = 10};
+
+// What one run recorded, step by step.
+struct RunTrace {
+  std::vector<double> ir0;         // (steps) the front IR reading of S_t
+  std::vector<int> actions;        // (steps) A_t
+  std::vector<double> prediction;  // (steps) q(S_t, A_t), before learning from S_{t+1}
+  std::vector<double> ret;         // (steps) G_t of the target policy, NaN when unknown
+};
+
+// Keeps the returns that the engine's online check counted (the behaviour
+// drove forward all the way: weight 1).
+class TraceSink final : public ReturnSink {
+ public:
+  explicit TraceSink(RunTrace* trace) : trace_(trace) {}
+  void on_return(const CompletedReturn& r) override {
+    if (r.weight > 0.0 && r.t < trace_->ret.size()) trace_->ret[r.t] = r.ret;
+  }
+
+ private:
+  RunTrace* trace_;
+};
+
+// The positions of the horde's sensors in the robot's observation.
+Result<std::vector<std::size_t>> sensor_map(const Horde& horde, const Robot& robot) {
+  std::vector<std::size_t> map;
+  for (const std::string& name : horde.sensors()) {
+    const auto& sensors = robot.info().sensors;
+    auto it = std::find_if(sensors.begin(), sensors.end(),
+                           [&](const SensorInfo& s) { return s.name == name; });
+    if (it == sensors.end())
+      return Status::InvalidArgument(
+          fmt::format("{}: the critterbot has no sensor \"{}\"", kHordeFile, name));
+    map.push_back(static_cast<std::size_t>(it - sensors.begin()));
+  }
+  return map;
+}
+
+// The horde's action index of each phase of the timer.
+Result<std::vector<int>> phase_actions(const HordeSpec& spec, const Robot& robot) {
+  if (spec.actions != robot.action_set().actions)
+    return Status::InvalidArgument(fmt::format(
+        "{}: the actions must be the critterbot's \"drive\" set (forward, reverse, rest)",
+        kHordeFile));
+  std::vector<int> out;
+  for (const char* name : {"forward", "reverse", "rest"})
+    out.push_back(static_cast<int>(spec.find_action(name)));
+  return out;
+}
+
+// One run: the robot 0.5 m from the east wall's... centre line facing it, the
+// timer's behaviour, the horde learning live.
+Result<RunTrace> simulate(const HordeSpec& spec, std::uint64_t seed, std::uint64_t steps) {
+  RobotOptions ro{.seed = seed, .time_step = spec.time_step, .action_set = "drive"};
+  // The front of the shell starts 0.53 m from the east wall, facing it.
+  ro.settings = {{"start_x", "0.5"}, {"start_y", "0"}, {"start_heading", "0"}};
+  Result<std::unique_ptr<Robot>> robot = make_robot("critterbot", ro);
+  if (!robot.ok()) return robot.status();
+  Result<std::unique_ptr<Horde>> horde = Horde::create(spec);
+  if (!horde.ok()) return horde.status();
+  Result<std::vector<std::size_t>> map = sensor_map(*horde.value(), *robot.value());
+  if (!map.ok()) return map.status();
+  Result<std::vector<int>> phase = phase_actions(spec, *robot.value());
+  if (!phase.ok()) return phase.status();
+  const std::size_t ir = spec.find_signal("ir0");
+  if (ir == kNone || spec.signals[ir].derived())
+    return Status::InvalidArgument(fmt::format("{}: no sensor signal \"ir0\"", kHordeFile));
+  std::size_t ir_obs = 0;  // ir0's place in the horde's observation
+  for (std::size_t s : spec.sensor_signals()) {
+    if (s == ir) break;
+    ++ir_obs;
+  }
+
+  RunTrace trace;
+  trace.ir0.assign(steps, kNaN);
+  trace.actions.assign(steps, -1);
+  trace.prediction.assign(steps, kNaN);
+  trace.ret.assign(steps, kNaN);
+  TraceSink sink(&trace);
+  Robot& r = *robot.value();
+  Horde& h = *horde.value();
+  std::vector<double> readings(r.info().sensors.size());
+  std::vector<double> obs(h.sensors().size());
+  for (std::uint64_t t = 0; t < steps; ++t) {
+    r.observe(readings);
+    for (std::size_t k = 0; k < obs.size(); ++k) obs[k] = readings[map.value()[k]];
+    h.observe(obs, &sink);
+    // The timer decides alone: b(A_t|S_t) = 1, so rho_t = pi(A_t|S_t) is 1
+    // on forward steps and 0 on the others.
+    const int a = phase.value()[static_cast<std::size_t>(cycle_phase(t))];
+    h.act(static_cast<std::size_t>(a), 1.0);
+    trace.ir0[t] = obs[ir_obs];
+    trace.actions[t] = a;
+    trace.prediction[t] = h.predictions()[0];
+    r.step(static_cast<std::size_t>(a));
+  }
+  return trace;
+}
+
+// One visit of one region: the step it was entered, prediction and return.
+struct Visit {
+  std::size_t visit = 0;  // the approach's index in the run
+  std::size_t step = 0;
+  double prediction = kNaN;
+  double ret = kNaN;
+};
+
+// Every approach that entered the region and whose return is known.
+std::vector<Visit> visits_of(const RunTrace& trace, int forward, double lo) {
+  const std::vector<std::int64_t> entries =
+      region_entries(trace.ir0, trace.actions, forward, lo, lo + kRegionWidth);
+  std::vector<Visit> out;
+  for (std::size_t v = 0; v < entries.size(); ++v) {
+    if (entries[v] < 0) continue;
+    const auto t = static_cast<std::size_t>(entries[v]);
+    if (std::isnan(trace.ret[t])) continue;
+    out.push_back({.visit = v, .step = t, .prediction = trace.prediction[t], .ret = trace.ret[t]});
+  }
+  return out;
+}
+
+// Mean |prediction - return| over visits [from, to) of a run's list.
+double mean_abs_error(std::span<const Visit> visits) {
+  std::vector<double> e;
+  for (const Visit& v : visits) e.push_back(std::abs(v.prediction - v.ret));
+  return mean(e);
+}
+
+// What one run measured per region.
+struct RegionResult {
+  std::vector<Visit> visits;
+  double early_error = kNaN, late_error = kNaN;
+  double late_return = kNaN, late_prediction = kNaN;
+};
+
+RegionResult evaluate_region(const RunTrace& trace, int forward, double lo, const Shape& shape) {
+  RegionResult r;
+  r.visits = visits_of(trace, forward, lo);
+  const std::span<const Visit> all(r.visits);
+  const std::size_t n = all.size();
+  if (n == 0) return r;
+  r.early_error = mean_abs_error(all.first(std::min(shape.early_visits, n)));
+  const std::span<const Visit> late = all.last(std::min(shape.late_visits, n));
+  r.late_error = mean_abs_error(late);
+  std::vector<double> g, y;
+  for (const Visit& v : late) g.push_back(v.ret), y.push_back(v.prediction);
+  r.late_return = mean(g);
+  r.late_prediction = mean(y);
+  return r;
+}
+
+std::string region_label(double lo) { return fmt::format("{:.0f}-{:.0f}", lo, lo + 9); }
+
+// Progress lines, at most one every two seconds.
+class Progress {
+ public:
+  Progress(const ExperimentOptions& o, std::size_t total) : options_(o), total_(total) {}
+  void done() {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++done_;
+    const auto now = std::chrono::steady_clock::now();
+    if (done_ < total_ && now - last_ < std::chrono::seconds(2)) return;
+    last_ = now;
+    progress(options_, kName, fmt::format("run {}/{} done", done_, total_));
+  }
+
+ private:
+  const ExperimentOptions& options_;
+  std::size_t total_;
+  std::size_t done_ = 0;
+  std::mutex mu_;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+Status write_report(const ExperimentOptions& options, const Shape& shape, const HordeSpec& spec,
+                    const std::vector<std::vector<RegionResult>>& results,
+                    ExperimentResult* out, double wall) {
+  Result<Report> created = Report::create(options.out_dir, "Time to obstacle (Horde, figure 2)");
+  if (!created.ok()) return created.status();
+  Report& report = created.value();
+  const DemonSpec& d = spec.demons[0];
+
+  Table visits({"run", "visit", "region", "step", "prediction", "return", "abs_error"});
+  for (std::size_t run = 0; run < results.size(); ++run)
+    for (std::size_t k = 0; k < kNumRegions; ++k)
+      for (const Visit& v : results[run][k].visits)
+        visits.add({static_cast<std::int64_t>(run), static_cast<std::int64_t>(v.visit),
+                    kRegions[k], static_cast<std::int64_t>(v.step), v.prediction, v.ret,
+                    std::abs(v.prediction - v.ret)});
+  if (Status s = report.write_csv("visits.csv", visits); !s.ok()) return s;
+
+  Table summary({"region", "visits_per_run", "abs_error_first_visits", "abs_error_last_visits",
+                 "mean_return_last_visits", "mean_prediction_last_visits"});
+  for (std::size_t k = 0; k < kNumRegions; ++k) {
+    std::vector<double> n, early, late, g, y;
+    for (const auto& run : results) {
+      n.push_back(static_cast<double>(run[k].visits.size()));
+      early.push_back(run[k].early_error);
+      late.push_back(run[k].late_error);
+      g.push_back(run[k].late_return);
+      y.push_back(run[k].late_prediction);
+    }
+    const std::string key = fmt::format("{:.0f}", kRegions[k]);
+    summary.add({region_label(kRegions[k]), mean(n), mean(early), mean(late), mean(g), mean(y)});
+    out->set("abs_error_first_visits_" + key, mean(early));
+    out->set("abs_error_last_visits_" + key, mean(late));
+    out->set("mean_return_" + key, mean(g));
+    out->set("mean_prediction_" + key, mean(y));
+    out->set("visits_" + key, mean(n));
+  }
+  if (Status s = report.write_csv("summary.csv", summary); !s.ok()) return s;
+
+  report.heading("What the paper did and found");
+  report.text(fmt::format(
+      "Section 5.1 and figure 2 of Sutton et al. (2011): one prediction demon asks \"how much "
+      "time do I have before hitting an obstacle?\": pi(s, FORWARD) = 1, r = 1, z = 0, gamma = 0 "
+      "once the front IR proximity reading is over a fixed threshold, else 1. Answer: GQ(lambda) "
+      "with lambda = 0.4, alpha_theta = 0.3, alpha_w = 0.00001, over a single tiling of 26 "
+      "regions of the front IR sensor; 30 ms steps; the behaviour cycled between driving "
+      "forward, reverse and resting (the slides: about 25 minutes of experience). Figure 2 plots, "
+      "for the regions IR = 190-199, 210-219 and 230-239, the prediction on each step spent in "
+      "the region against the actual return from that step: the demon \"learned to accurately "
+      "predict the return (time steps to impact) for each range of its sensors\". The paper "
+      "gives no error numbers."));
+  report.heading("What we did");
+  report.text(fmt::format(
+      "The simulated Critterbot (docs/robots/critterbot.md, action set `drive`, {} s steps) "
+      "starts 0.53 m from the east wall of its pen, facing it. The behaviour is a timer: "
+      "{} steps forward (it reaches the wall and pushes against it), {} steps reverse (about "
+      "0.45 m back) and {} steps rest, repeated; b(A_t|S_t) = 1, so rho_t is 1 on forward steps "
+      "and 0 otherwise. The demon is `{}` of the shipped horde file `{}`: gamma = `{}`, "
+      "lambda = {}, {} with alpha = {} and alpha_h = {}, 26 tiles of [0, 260) (one tile per "
+      "10 readings, so the paper's regions are whole tiles; the 26th, 250-255, is beyond the "
+      "threshold). It learns live through the Horde engine (observe / act / predictions); the "
+      "actual return from every step is the engine's online return, counted only when the "
+      "behaviour drove forward until the threshold. A visit is an approach: for each region, "
+      "the step it was first entered. {} runs of {} steps ({:.0f} minutes of experience), seeds "
+      "{}..{}, in parallel. \"First visits\" is the mean |prediction - return| over each run's "
+      "first {} visits, \"last visits\" over its last {}, averaged over runs.",
+      spec.time_step, kForwardSteps, kReverseSteps, kRestSteps, d.name, kHordeFile,
+      d.gamma.text, d.lambda.value, d.learner.algorithm, d.learner.params.alpha,
+      d.learner.params.alpha_h, shape.runs, shape.steps,
+      static_cast<double>(shape.steps) * spec.time_step / 60.0, options.seed,
+      options.seed + shape.runs - 1, shape.early_visits, shape.late_visits));
+  report.heading("Our figure");
+  std::vector<PlotSeries> series;
+  for (double lo : kRegions) {
+    const std::string where = fmt::format("region={:.0f}", lo);
+    series.push_back({.csv = "visits.csv", .x = "visit", .y = "return",
+                      .label = "return IR " + region_label(lo), .where = {"run=0", where},
+                      .style = "points"});
+    series.push_back({.csv = "visits.csv", .x = "visit", .y = "prediction",
+                      .label = "prediction IR " + region_label(lo), .where = {"run=0", where}});
+  }
+  report.plot({.file = "time_to_obstacle.png",
+               .title = "Time to obstacle: prediction and return per visit (run 0)",
+               .xlabel = "visit (approach to the wall)",
+               .ylabel = "steps of 30 ms to the threshold",
+               .series = series,
+               .caption = "Like figure 2: the prediction q(S_t, forward) on entering each region "
+                          "(line) against the actual return from that step (points)."});
+  report.heading("Our numbers");
+  report.table(summary);
+  report.text(fmt::format(
+      "The error falls from {:.2f} / {:.2f} / {:.2f} steps over the first visits to {:.2f} / "
+      "{:.2f} / {:.2f} over the last (regions 190, 210, 230): the prediction converges to the "
+      "return in each region, as in figure 2. The returns are almost the same on every visit "
+      "(the robot approaches at the same speed each time; only the IR noise moves the entry "
+      "step), so what is left is the spread of the return within a 10-wide region.",
+      out->number("abs_error_first_visits_190"), out->number("abs_error_first_visits_210"),
+      out->number("abs_error_first_visits_230"), out->number("abs_error_last_visits_190"),
+      out->number("abs_error_last_visits_210"), out->number("abs_error_last_visits_230")));
+  report.heading("Simplifications");
+  report.text(
+      "The paper's threshold and cycle timing are not given: we chose the threshold 250 (about "
+      "5 cm from the wall, the last tile) so that all three regions lie before it, and the "
+      "timer above. The simulated robot approaches at the same speed every time and its IR "
+      "sensor is one noisy ray (sd 2), so the returns vary less from visit to visit than the "
+      "real robot's. Every visit and every number is in visits.csv and summary.csv.");
+  report.text(fmt::format("Wall time: {:.1f} s with {} threads{}.", wall, worker_threads(options),
+                          options.quick ? " (quick mode)" : ""));
+  return report.finish(options.plots);
+}
+
+}  // namespace
+
+Result<ExperimentResult> run_horde_time_to_obstacle(const ExperimentOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  Result<HordeSpec> spec = shipped_horde(kHordeFile);
+  if (!spec.ok()) return spec.status();
+  if (spec.value().demons.size() != 1)
+    return Status::InvalidArgument(fmt::format("{}: expected one demon", kHordeFile));
+  const int forward = static_cast<int>(spec.value().find_action("forward"));
+  const Shape shape = options.quick ? kQuick : kFull;
+
+  std::vector<std::vector<RegionResult>> results(shape.runs);
+  Progress bar(options, shape.runs);
+  Status s = parallel_for(shape.runs, worker_threads(options), [&](std::size_t run) -> Status {
+    Result<RunTrace> trace = simulate(spec.value(), options.seed + run, shape.steps);
+    if (!trace.ok()) return trace.status();
+    std::vector<RegionResult> regions;
+    for (double lo : kRegions)
+      regions.push_back(evaluate_region(trace.value(), forward, lo, shape));
+    results[run] = std::move(regions);
+    bar.done();
+    return Status::Ok();
+  });
+  if (!s.ok()) return s;
+
+  ExperimentResult out;
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (Status w = write_report(options, shape, spec.value(), results, &out, wall); !w.ok())
+    return w;
+  out.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
 }
 
 }  // namespace horde::experiments

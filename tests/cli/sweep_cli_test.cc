@@ -3,6 +3,7 @@
 // a toy task in tests/experiments/sweep_test.cc.)
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "cli/cli_test_util.h"
@@ -54,6 +55,21 @@ TEST(SweepCli, MissingFileAndMissingArgumentAreUsageErrors) {
   const testing::CommandResult r = RunHorde("sweep");
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("--list-tasks"), std::string::npos) << r.err;
+}
+
+TEST(SweepCli, QuickShippedSweepRunsByItsNameWithOrWithoutToml) {
+  TempDir dir;
+  const std::string out = (dir.path() / "out").string();
+  testing::CommandResult r =
+      RunHorde("sweep thesis-dynamixel-quick --quick --runs 1 --no-plots --quiet --out " + out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(out + "/results.csv"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/best.csv"));
+  // The same name with ".toml" is the same sweep: every cell is found on disk.
+  r = RunHorde("sweep thesis-dynamixel-quick.toml --quick --runs 1 --no-plots --quiet --out " +
+               out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_EQ(RunHorde("sweep no-such-sweep --quiet").rc, 2);
 }
 
 }  // namespace
