@@ -33,7 +33,7 @@ struct RunShape {
   // Steps between the evaluations a sweep cell keeps: the sweep ranks
   // settings by the final point alone (tail 0.25 %), and the best settings'
   // learning curves are replayed at eval_every, so the grid's ~110,000 cells
-  // write 6 rows each instead of 101 (results.csv ~55 MB, not ~900 MB).
+  // write 6 rows each instead of 101 (results.csv 36 MB, not ~600 MB).
   std::size_t sweep_eval_every = 4000;
 };
 // The thesis' shape, or the quick mode's (3,000 steps, 20 samples).
