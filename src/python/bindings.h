@@ -13,6 +13,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -65,11 +66,60 @@ double unit_number(py::handle value, std::string_view field);
 // An integer (anything with __index__), raising TypeError "FIELD: expected an
 // integer, got TYPE" or ValueError when it does not fit 64 bits.
 std::int64_t integer(py::handle value, std::string_view field);
-// One number per demon: a scalar (every demon the same) or a sequence of n.
+// A seed: an integer in [0, 2^64), raising TypeError as integer() does or
+// ValueError "FIELD = -1 is out of range: ..." (a negative seed is refused
+// rather than wrapped around, everywhere a seed is taken).
+std::uint64_t seed_number(py::handle value, std::string_view field);
+// One number per demon: a scalar (every demon the same; a 0-d array is one)
+// or a sequence of n.
 void per_demon(py::handle value, std::string_view field, std::size_t n, std::vector<double>* out);
+
+// A str, raising TypeError "FIELD: expected a str, got TYPE" (pybind's own
+// cast names neither the argument nor the type).
+std::string text_arg(py::handle value, std::string_view field);
 
 // A path given as str or os.PathLike (os.fspath), as a string.
 std::string path_of(py::handle path);
+
+// ---- objects whose methods release the GIL ------------------------------------------
+
+// A method that releases the GIL lets another Python thread call into the
+// same object meanwhile, and the engine and robots behind the module are not
+// thread-safe. So such a method marks its object busy while it runs without
+// the GIL (BusyScope), and every method that touches the object's state
+// refuses to run meanwhile (check_idle()): RuntimeError "this WHAT is in use
+// by another thread", instead of a data race. Everything else runs with the
+// GIL held, which serializes it.
+[[noreturn]] void raise_busy(const char* what);
+
+class BusyFlag {
+ public:
+  explicit BusyFlag(const char* what) : what_(what) {}
+  void check_idle() const {
+    if (busy_.load(std::memory_order_acquire)) raise_busy(what_);
+  }
+
+ private:
+  friend class BusyScope;
+  std::atomic<bool> busy_{false};
+  const char* what_;  // the class, for the message: "Horde", "Env"
+};
+
+// Marks a BusyFlag busy for its lifetime; raises if it already was. Declare
+// it before the py::gil_scoped_release, so that the flag is cleared only
+// once the GIL is held again.
+class BusyScope {
+ public:
+  explicit BusyScope(BusyFlag& flag) : flag_(flag) {
+    if (flag_.busy_.exchange(true, std::memory_order_acq_rel)) raise_busy(flag_.what_);
+  }
+  ~BusyScope() { flag_.busy_.store(false, std::memory_order_release); }
+  BusyScope(const BusyScope&) = delete;
+  BusyScope& operator=(const BusyScope&) = delete;
+
+ private:
+  BusyFlag& flag_;
+};
 
 // ---- feature vectors ---------------------------------------------------------------
 
@@ -103,6 +153,7 @@ class IndexSet {
 //   (indices, values)               a real-valued vector
 //   [[0, 2.0], [7, 1.0]] / (k, 2)   [index, value] pairs
 //   a float or bool array of n_features entries: a dense vector (its non-zeros)
+//   a list of n_features bools      a dense mask, as a bool array (never indices)
 // Every index must be in [0, n_features) and listed once; every value finite.
 // Errors name `field`: "x: feature index 12 is out of range: ...".
 class FeatureInput {
@@ -116,9 +167,12 @@ class FeatureInput {
  private:
   void read_indices(py::handle x, std::string_view field, std::size_t n_features);
   void read_array(const py::array& a, std::string_view field, std::size_t n_features);
+  void read_index_array(const py::array& a, std::string_view field, std::size_t n_features);
+  void read_bool_list(py::handle x, std::string_view field, std::size_t n_features);
   void read_pairs(const py::array& a, std::string_view field, std::size_t n_features);
   void read_dense(const py::array& a, std::string_view field, std::size_t n_features);
   void add_index(std::int64_t i, std::string_view field, std::size_t n_features);
+  void add_unsigned_index(std::uint64_t i, std::string_view field, std::size_t n_features);
   void check_values(std::string_view field) const;
   void check_distinct(std::string_view field, std::size_t n_features, IndexSet* seen) const;
 

@@ -122,12 +122,23 @@ class PyHorde {
     returns_.chosen().assign(horde_->n_demons(), false);
   }
 
-  const Horde& horde() const { return *horde_; }
-  Horde& horde() { return *horde_; }
+  // The engine, for everything that reads or changes its state: refused
+  // while another thread's observe() runs without the GIL.
+  const Horde& horde() const {
+    busy_.check_idle();
+    return *horde_;
+  }
+  Horde& horde() {
+    busy_.check_idle();
+    return *horde_;
+  }
+  // The spec never changes, so it may be read at any time.
   const HordeSpec& spec() const { return horde_->spec(); }
   std::size_t threads() const { return threads_; }
 
   void observe(py::handle observation) {
+    // Busy from the reading on: a reading's __float__ may let another thread in.
+    BusyScope busy(busy_);
     read_observation(observation);
     ReturnSink* sink = tracking_ ? &returns_ : nullptr;
     py::gil_scoped_release release;
@@ -141,7 +152,7 @@ class PyHorde {
       raise(PyExc_ValueError, fmt::format("behaviour_probability = {} is out of range: expected a "
                                           "number in (0, 1]",
                                           p));
-    horde_->act(a, p);
+    horde().act(a, p);
   }
 
   void step(py::handle observation, py::handle action, py::handle b) {
@@ -153,7 +164,7 @@ class PyHorde {
                                           "number in (0, 1]",
                                           p));
     observe(observation);
-    horde_->act(a, p);
+    horde().act(a, p);
   }
 
   // An action by index or by name.
@@ -197,24 +208,30 @@ class PyHorde {
     return static_cast<std::size_t>(d);
   }
 
-  // Reads observations given as a sequence in this order from now on.
+  // Reads observations given as a sequence in this order from now on. Built
+  // aside and swapped in whole: a failed assignment keeps the previous names.
   void set_observation_names(py::handle names) {
-    map_.clear();
-    order_.clear();
-    if (names.is_none()) return;
-    for (py::handle n : py::reinterpret_borrow<py::iterable>(names)) order_.push_back(py::str(n));
-    for (const std::string& s : horde_->sensors()) {
-      const auto it = std::find(order_.begin(), order_.end(), s);
-      if (it == order_.end()) {
-        const std::vector<std::string> given = order_;
-        order_.clear();
-        raise(PyExc_KeyError,
-              fmt::format("observation_names has no sensor \"{}\", a sensor of {} (the names "
-                          "given: {})",
-                          s, spec().file, questions_internal::name_list(given)));
+    busy_.check_idle();
+    std::vector<std::string> order;
+    std::vector<std::size_t> map;
+    if (!names.is_none()) {
+      if (PyUnicode_Check(names.ptr()) || !py::isinstance<py::iterable>(names))
+        raise(PyExc_TypeError,
+              fmt::format("observation_names: expected a sequence of sensor names or None, got {}",
+                          std::string(py::str(names.get_type().attr("__name__")))));
+      for (py::handle n : py::reinterpret_borrow<py::iterable>(names)) order.push_back(py::str(n));
+      for (const std::string& s : horde_->sensors()) {
+        const auto it = std::find(order.begin(), order.end(), s);
+        if (it == order.end())
+          raise(PyExc_KeyError,
+                fmt::format("observation_names has no sensor \"{}\", a sensor of {} (the names "
+                            "given: {})",
+                            s, spec().file, questions_internal::name_list(order)));
+        map.push_back(static_cast<std::size_t>(it - order.begin()));
       }
-      map_.push_back(static_cast<std::size_t>(it - order_.begin()));
     }
+    order_.swap(order);
+    map_.swap(map);
   }
   py::object observation_names() const {
     if (order_.empty()) return py::none();
@@ -236,21 +253,23 @@ class PyHorde {
   }
 
   void track_returns(py::handle demons) {
-    std::vector<bool>& chosen = returns_.chosen();
-    std::fill(chosen.begin(), chosen.end(), false);
-    tracking_ = true;
-    if (demons.is_none()) {
-      std::fill(chosen.begin(), chosen.end(), true);
-      return;
-    }
+    busy_.check_idle();  // the engine adds to returns_ while it observes
+    // Every demon is checked before anything changes: a bad one changes nothing.
+    std::vector<bool> chosen(horde_->n_demons(), demons.is_none());
     if (PyUnicode_Check(demons.ptr())) {
       chosen[demon_index(demons)] = true;
-      return;
+    } else if (!demons.is_none() && !py::isinstance<py::iterable>(demons)) {
+      chosen[demon_index(demons)] = true;  // one index
+    } else if (!demons.is_none()) {
+      for (py::handle d : py::reinterpret_borrow<py::iterable>(demons))
+        chosen[demon_index(d)] = true;
     }
-    for (py::handle d : py::reinterpret_borrow<py::iterable>(demons)) chosen[demon_index(d)] = true;
+    returns_.chosen().swap(chosen);
+    tracking_ = true;
   }
 
   py::dict completed_returns() {
+    busy_.check_idle();
     std::vector<CompletedReturn>& rows = returns_.rows();
     const auto n = static_cast<py::ssize_t>(rows.size());
     py::array_t<std::int64_t> demon(n), t(n), closed(n);
@@ -304,19 +323,22 @@ class PyHorde {
             "observation: expected a dict (sensor name -> reading) or a 1-D "
             "sequence of readings");
     }
-    const std::size_t expected = map_.empty() ? n : order_.size();
+    // order_ and map_ are set together (set_observation_names), map_ with n entries.
+    const std::size_t expected = order_.empty() ? n : order_.size();
     if (static_cast<std::size_t>(a.size()) != expected)
       raise(PyExc_ValueError,
             fmt::format("observation: {} readings, but {}", a.size(),
-                        map_.empty() ? fmt::format("the horde reads {} sensors (in the order of "
-                                                   "Horde.sensors); pass a dict, or set "
-                                                   "observation_names",
-                                                   n)
-                                     : fmt::format("observation_names has {}", order_.size())));
+                        order_.empty() ? fmt::format("the horde reads {} sensors (in the order of "
+                                                     "Horde.sensors); pass a dict, or set "
+                                                     "observation_names",
+                                                     n)
+                                       : fmt::format("observation_names has {}", order_.size())));
     const double* data = a.data();
-    if (map_.empty()) {
+    if (order_.empty()) {
       std::copy(data, data + n, obs_.begin());
     } else {
+      if (map_.size() != n)  // cannot happen: set_observation_names sets both
+        raise(PyExc_RuntimeError, "internal error: observation_names is out of step with sensors");
       for (std::size_t i = 0; i < n; ++i) obs_[i] = data[map_[i]];
     }
   }
@@ -329,6 +351,7 @@ class PyHorde {
   std::vector<std::size_t> map_;    // (n_sensors): where each sensor is in order_
   ReturnBuffer returns_;
   bool tracking_ = false;
+  BusyFlag busy_{"Horde"};  // set while observe() runs without the GIL
 };
 
 HordeSpec load_path(const std::string& path) {
@@ -361,11 +384,11 @@ std::unique_ptr<PyHorde> make_horde(py::handle source, py::handle text, py::hand
   if (!source.is_none()) {
     s = load_path(path_of(source));
   } else if (!text.is_none()) {
-    s = value_or_raise(parse_horde_file(text.cast<std::string>(), name.empty() ? "<text>" : name));
+    s = value_or_raise(parse_horde_file(text_arg(text, "text"), name.empty() ? "<text>" : name));
   } else if (!spec.is_none()) {
     s = value_or_raise(parse_horde_file(horde_toml(spec), name.empty() ? "<dict>" : name));
   } else {
-    s = load_builtin(builtin.cast<std::string>());
+    s = load_builtin(text_arg(builtin, "builtin"));
   }
   auto h = std::make_unique<PyHorde>(s, threads);
   h->set_observation_names(observation_names);

@@ -55,6 +55,9 @@ constexpr const char* kOptionKeys[] = {
 // What `horde learn` calls kDivergenceLimit.
 constexpr double kDefaultDivergenceLimit = 1e12;
 
+// How far from 1 the probabilities of pi_next may sum.
+constexpr double kProbabilitySumTolerance = 1e-6;
+
 // The keywords a learner reads, as messages list them: "alpha, eta or alpha_h".
 std::string describe_uses(const LearnerInfo& info) {
   std::string out;
@@ -193,7 +196,11 @@ LearnerOptions parse_options(const LearnerInfo& info, bool control, const py::kw
               fmt::format("trace = '{}': expected 'sparse' (bounded) or 'dense' (exact)", t));
       o.spec.trace.kind = t == "dense" ? TraceOptions::Kind::kDense : TraceOptions::Kind::kSparse;
     } else if (key == "trace_threshold") {
-      o.spec.trace.threshold = number(v, "trace_threshold");
+      o.spec.trace.threshold = finite_number(v, "trace_threshold");
+      if (o.spec.trace.threshold < 0.0)
+        raise(PyExc_ValueError,
+              fmt::format("trace_threshold = {} is out of range: expected a number >= 0",
+                          o.spec.trace.threshold));
     } else if (key == "trace_max_entries") {
       const std::int64_t n = integer(v, "trace_max_entries");
       if (n < 1)
@@ -268,9 +275,23 @@ py::array weight_view(WeightMatrix<Real>& w, py::handle owner, bool flatten) {
   return py::array_t<Real>(shape, strides, w.data().data(), owner);
 }
 
-// Copies `in` (broadcast to the view's shape) into the weights.
-void assign_weights(py::array view, py::handle in) {
-  py::module_::import("numpy").attr("copyto")(view, in, py::arg("casting") = "same_kind");
+// Copies `in` (broadcast to the view's shape) into the weights, refusing
+// non-finite weights (ValueError naming `field` and the first bad index) with
+// the weights unchanged: they are converted and checked in a copy first.
+void assign_weights(py::array view, py::handle in, std::string_view field) {
+  const py::module_ np = py::module_::import("numpy");
+  const py::array given = np.attr("empty_like")(view);
+  np.attr("copyto")(given, in, py::arg("casting") = "same_kind");
+  const py::array bad = np.attr("argwhere")(np.attr("logical_not")(np.attr("isfinite")(given)));
+  if (bad.shape(0) > 0) {
+    const py::list first = bad.attr("__getitem__")(0).attr("tolist")();
+    std::string index;
+    for (py::handle i : first) index += (index.empty() ? "" : ", ") + std::string(py::str(i));
+    const py::object value = given.attr("__getitem__")(py::tuple(first));
+    raise(PyExc_ValueError, fmt::format("{}[{}] = {}: expected finite weights", field, index,
+                                        std::string(py::str(value))));
+  }
+  np.attr("copyto")(view, given);
 }
 
 // ---- checkpoints of one learner ------------------------------------------------------
@@ -401,18 +422,20 @@ class PyLearner {
       if (t.gamma_t == 0.0) l.reset_traces();
       l.update(t, r_, z_);
       const double m = l.max_abs_touched(t);
+      // The update is applied whether or not it diverged, so everything it
+      // chains to the next one is recorded before the check raises.
       ++updates_;
       gamma_prev_ = t.gamma_tp1;
+      if (needs_chain_) {
+        const SparseView v = xp_.view();
+        prev_xp_indices_.assign(v.indices.begin(), v.indices.end());
+        prev_xp_values_.assign(v.values.begin(), v.values.end());
+      }
       if (!(m <= options_.divergence_limit))
         raise(diverged_error(),
               fmt::format("diverged at update {}: a weight reached |w| = {:.6g}, beyond {:g}",
                           updates_, m, options_.divergence_limit));
     });
-    if (needs_chain_) {
-      const SparseView v = xp_.view();
-      prev_xp_indices_.assign(v.indices.begin(), v.indices.end());
-      prev_xp_values_.assign(v.values.begin(), v.values.end());
-    }
   }
 
   py::object value(py::handle x) {
@@ -450,7 +473,7 @@ class PyLearner {
     std::vector<py::ssize_t> shape = {static_cast<py::ssize_t>(n_features_)};
     if (options_.n_demons > 1) shape.push_back(static_cast<py::ssize_t>(options_.n_demons));
     py::array_t<double> buffer(shape);
-    assign_weights(buffer, in);
+    assign_weights(buffer, in, "h");
     apply([&](auto& l) {
       l.set_h(std::span<const double>(buffer.data(), n_features_ * options_.n_demons));
     });
@@ -720,11 +743,20 @@ class PyControlLearner {
       return;
     }
     per_demon(pi_next, "pi_next", n_actions_, &pi_tp1_);
-    for (std::size_t k = 0; k < n_actions_; ++k)
+    double sum = 0.0;
+    for (std::size_t k = 0; k < n_actions_; ++k) {
       if (pi_tp1_[k] < 0.0 || pi_tp1_[k] > 1.0)
         raise(PyExc_ValueError,
               fmt::format("pi_next[{}] = {} is out of range: expected a number in [0, 1]", k,
                           pi_tp1_[k]));
+      sum += pi_tp1_[k];
+    }
+    // A distribution over the actions; the tolerance allows for rounding.
+    if (!(std::abs(sum - 1.0) <= kProbabilitySumTolerance))
+      raise(PyExc_ValueError,
+            fmt::format("pi_next: the probabilities sum to {}: expected a distribution over the "
+                        "{} actions (sum 1, to within {:g})",
+                        sum, n_actions_, kProbabilitySumTolerance));
     t->pi_tp1 = pi_tp1_;
   }
 
@@ -840,7 +872,7 @@ void add_learners(py::module_& m) {
       .def_property(
           "w", [](py::object self) { return self.cast<PyLearner&>().w(self); },
           [](py::object self, py::handle in) {
-            assign_weights(self.cast<PyLearner&>().w(self), in);
+            assign_weights(self.cast<PyLearner&>().w(self), in, "w");
           },
           "The weights: a numpy view (no copy) of shape (n_features,), or (n_features, n_demons) "
           "for a group; writable. It keeps the learner alive.")
@@ -914,7 +946,7 @@ pi(.|S_{t+1}) for gq. a_next: A_{t+1} for sarsa. gamma_t chains as in Learner.)"
       .def_property(
           "w", [](py::object self) { return self.cast<PyControlLearner&>().w(self); },
           [](py::object self, py::handle in) {
-            assign_weights(self.cast<PyControlLearner&>().w(self), in);
+            assign_weights(self.cast<PyControlLearner&>().w(self), in, "w");
           },
           "The weights: a numpy view (no copy) of shape (n_features,); writable.")
       .def_property_readonly("h", &PyControlLearner::h, "The second weights h (a copy), or None.")

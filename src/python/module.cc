@@ -89,10 +89,35 @@ std::int64_t integer(py::handle value, std::string_view field) {
   return v;
 }
 
+std::uint64_t seed_number(py::handle value, std::string_view field) {
+  PyObject* index = PyNumber_Index(value.ptr());
+  if (index == nullptr) {
+    PyErr_Clear();
+    raise(PyExc_TypeError, fmt::format("{}: expected an integer, got {}", field, type_name(value)));
+  }
+  const unsigned long long v = PyLong_AsUnsignedLongLong(index);
+  Py_DECREF(index);
+  if (v == static_cast<unsigned long long>(-1) && PyErr_Occurred()) {
+    PyErr_Clear();
+    raise(PyExc_ValueError, fmt::format("{} = {} is out of range: expected an integer in [0, 2^64)",
+                                        field, std::string(py::str(value))));
+  }
+  return v;
+}
+
+std::string text_arg(py::handle value, std::string_view field) {
+  if (!PyUnicode_Check(value.ptr()))
+    raise(PyExc_TypeError, fmt::format("{}: expected a str, got {}", field, type_name(value)));
+  return value.cast<std::string>();
+}
+
 void per_demon(py::handle value, std::string_view field, std::size_t n, std::vector<double>* out) {
   out->resize(n);
+  // A 0-d array (np.array(1.0)) is a scalar, as numpy treats it.
+  const bool scalar_array =
+      py::isinstance<py::array>(value) && py::reinterpret_borrow<py::array>(value).ndim() == 0;
   if (PyFloat_Check(value.ptr()) || PyLong_Check(value.ptr()) || PyUnicode_Check(value.ptr()) ||
-      !PySequence_Check(value.ptr())) {
+      !PySequence_Check(value.ptr()) || scalar_array) {
     const double v = finite_number(value, field);
     std::fill(out->begin(), out->end(), v);
     return;
@@ -115,15 +140,51 @@ std::string path_of(py::handle path) {
   return py::str(py::module_::import("os").attr("fspath")(path));
 }
 
+// ---- objects whose methods release the GIL ------------------------------------------
+
+void raise_busy(const char* what) {
+  raise(PyExc_RuntimeError, fmt::format("this {} is in use by another thread (one object is "
+                                        "not safe to use from two threads at once)",
+                                        what));
+}
+
 // ---- feature vectors ---------------------------------------------------------------
+
+namespace {
+
+// i is printed as given: signed, or unsigned for a uint64 array.
+template <typename Int>
+[[noreturn]] void index_out_of_range(Int i, std::string_view field, std::size_t n_features) {
+  raise(PyExc_ValueError, fmt::format("{}: feature index {} is out of range: the learner has {} "
+                                      "features (indices 0 to {})",
+                                      field, i, n_features, n_features - 1));
+}
+
+}  // namespace
 
 void FeatureInput::add_index(std::int64_t i, std::string_view field, std::size_t n_features) {
   if (i < 0 || static_cast<std::uint64_t>(i) >= n_features)
-    raise(PyExc_ValueError,
-          fmt::format("{}: feature index {} is out of range: the learner has {} features "
-                      "(indices 0 to {})",
-                      field, i, n_features, n_features - 1));
+    index_out_of_range(i, field, n_features);
   indices_.push_back(static_cast<FeatureIndex>(i));
+}
+
+void FeatureInput::add_unsigned_index(std::uint64_t i, std::string_view field,
+                                      std::size_t n_features) {
+  if (i >= n_features) index_out_of_range(i, field, n_features);
+  indices_.push_back(static_cast<FeatureIndex>(i));
+}
+
+// An integer array of indices; a uint64 one is read unsigned, so that an
+// index >= 2^63 is reported as it is, not wrapped to a negative number.
+void FeatureInput::read_index_array(const py::array& a, std::string_view field,
+                                    std::size_t n_features) {
+  if (a.dtype().kind() == 'u') {
+    const auto d = py::array_t<std::uint64_t, py::array::c_style | py::array::forcecast>::ensure(a);
+    for (py::ssize_t k = 0; k < d.size(); ++k) add_unsigned_index(d.data()[k], field, n_features);
+    return;
+  }
+  const auto d = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(a);
+  for (py::ssize_t k = 0; k < d.size(); ++k) add_index(d.data()[k], field, n_features);
 }
 
 void FeatureInput::check_values(std::string_view field) const {
@@ -154,6 +215,12 @@ void FeatureInput::read_indices(py::handle x, std::string_view field, std::size_
   for (Py_ssize_t k = 0; k < n; ++k) {
     int overflow = 0;
     PyObject* item = PyList_GET_ITEM(x.ptr(), k);
+    // bool is an int to Python, but [False, True] is a mask, not indices 0 and 1.
+    if (PyBool_Check(item))
+      raise(PyExc_TypeError, fmt::format("{}[{}]: expected an integer feature index, got bool (a "
+                                         "list of bools is a dense mask: give one per feature, "
+                                         "all bools)",
+                                         field, k));
     const long long i = PyLong_AsLongLongAndOverflow(item, &overflow);
     if (i == -1 && PyErr_Occurred()) {
       PyErr_Clear();
@@ -165,6 +232,19 @@ void FeatureInput::read_indices(py::handle x, std::string_view field, std::size_
                                           std::string(py::str(PyList_GET_ITEM(x.ptr(), k)))));
     add_index(i, field, n_features);
   }
+}
+
+// A list of bools: a dense mask of n_features entries, as a bool array.
+void FeatureInput::read_bool_list(py::handle x, std::string_view field, std::size_t n_features) {
+  const Py_ssize_t n = PyList_GET_SIZE(x.ptr());
+  for (Py_ssize_t k = 0; k < n; ++k) {
+    PyObject* item = PyList_GET_ITEM(x.ptr(), k);
+    if (!PyBool_Check(item))
+      raise(PyExc_TypeError, fmt::format("{}[{}]: a list that starts with a bool is a dense mask, "
+                                         "so every entry must be a bool, got {}",
+                                         field, k, type_name(item)));
+  }
+  read_dense(py::array_t<bool>(py::reinterpret_borrow<py::object>(x)), field, n_features);
 }
 
 void FeatureInput::read_pairs(const py::array& a, std::string_view field, std::size_t n_features) {
@@ -216,8 +296,7 @@ void FeatureInput::read_array(const py::array& a, std::string_view field, std::s
                       "a dense vector; got an array of shape {}",
                       field, std::string(py::str(a.attr("shape")))));
   if (kind == 'i' || kind == 'u') {
-    const auto d = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(a);
-    for (py::ssize_t k = 0; k < d.size(); ++k) add_index(d.data()[k], field, n_features);
+    read_index_array(a, field, n_features);
     return;
   }
   if (kind == 'f' || kind == 'b') {
@@ -248,21 +327,20 @@ void FeatureInput::read(py::handle x, std::string_view field, std::size_t n_feat
                         "(indices, values); give [index, value] pairs as a list)",
                         field));
     }
-    const auto idx =
-        py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(given);
     const auto val = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(
         PyTuple_GET_ITEM(x.ptr(), 1));
-    if (!idx || !val || idx.ndim() != 1 || val.ndim() != 1 || idx.size() != val.size()) {
+    if (!val || given.ndim() != 1 || val.ndim() != 1 || given.size() != val.size()) {
       PyErr_Clear();
       raise(
           PyExc_ValueError,
           fmt::format("{}: (indices, values) must be two 1-D sequences of the same length", field));
     }
     binary_ = false;
-    for (py::ssize_t k = 0; k < idx.size(); ++k) {
-      add_index(idx.data()[k], field, n_features);
-      values_.push_back(val.data()[k]);
-    }
+    read_index_array(given, field, n_features);
+    values_.assign(val.data(), val.data() + val.size());
+  } else if (PyList_Check(x.ptr()) && PyList_GET_SIZE(x.ptr()) > 0 &&
+             PyBool_Check(PyList_GET_ITEM(x.ptr(), 0))) {
+    read_bool_list(x, field, n_features);
   } else if (PyList_Check(x.ptr()) &&
              (PyList_GET_SIZE(x.ptr()) == 0 || PyLong_Check(PyList_GET_ITEM(x.ptr(), 0)))) {
     read_indices(x, field, n_features);

@@ -191,7 +191,7 @@ class PyEnv {
         double noise, py::handle settings, py::handle reward, py::handle max_steps) {
     RobotOptions o;
     seed_ = o.seed = static_cast<std::uint64_t>(integer(seed, "seed"));
-    if (!action_set.is_none()) o.action_set = action_set.cast<std::string>();
+    if (!action_set.is_none()) o.action_set = text_arg(action_set, "action_set");
     if (!time_step.is_none()) o.time_step = finite_number(time_step, "time_step");
     if (!(noise >= 0.0 && std::isfinite(noise)))
       raise(PyExc_ValueError, fmt::format("noise = {}: expected a finite number >= 0", noise));
@@ -228,6 +228,7 @@ class PyEnv {
   }
 
   py::tuple reset(py::handle seed) {
+    BusyScope busy(busy_);  // first: a refused reset changes nothing, not even the seed
     if (!seed.is_none())
       seed_ = static_cast<std::uint64_t>(integer(seed, "seed"));
     else if (episodes_ > 0)
@@ -246,16 +247,27 @@ class PyEnv {
     if (episodes_ == 0)
       raise(PyExc_RuntimeError, "call reset() before step(), as gymnasium requires");
     const std::size_t a = action_index(action);
+    py::array obs;
+    py::dict step_info;
+    bool terminated = false;
     {
-      py::gil_scoped_release release;
-      robot_->step(a);
+      // Busy from the step to its observation. The reward callable runs
+      // after, free to use this env (and to let other threads in).
+      BusyScope busy(busy_);
+      {
+        py::gil_scoped_release release;
+        robot_->step(a);
+      }
+      ++steps_;
+      obs = observe();
+      step_info = info();
+      terminated = goal_ != kNoGoal && readings_[goal_] > 0.5;
     }
-    ++steps_;
-    py::array obs = observe();
-    const double r = reward(obs);
-    const bool terminated = goal_ != kNoGoal && readings_[goal_] > 0.5;
     const bool truncated = max_steps_ > 0 && steps_ >= max_steps_;
-    return py::make_tuple(obs, r, terminated, truncated, info());
+    // Evaluated after the robot stepped (it is a function of the new
+    // observation): a reward that raises leaves the step taken.
+    const double r = reward(obs);
+    return py::make_tuple(obs, r, terminated, truncated, step_info);
   }
 
   std::size_t action_index(py::handle action) const {
@@ -281,6 +293,7 @@ class PyEnv {
   }
 
   void set(const std::string& name, py::handle value) {
+    busy_.check_idle();
     if (Status s = robot_->set(name, setting_text(value)); !s.ok()) raise_status(s);
   }
 
@@ -289,7 +302,7 @@ class PyEnv {
       raise(PyExc_ValueError,
             fmt::format("picture: {}x{}: expected 1 to 4096 pixels each way", width, height));
     std::vector<std::uint8_t> rgb;
-    robot_->picture(width, height, rgb);
+    robot().picture(width, height, rgb);
     return py::array_t<std::uint8_t>(
         {static_cast<py::ssize_t>(height), static_cast<py::ssize_t>(width), py::ssize_t{3}},
         rgb.data());
@@ -297,11 +310,16 @@ class PyEnv {
 
   py::dict counters() const {
     py::dict d;
-    for (const auto& [name, n] : robot_->counters()) d[py::str(name)] = n;
+    for (const auto& [name, n] : robot().counters()) d[py::str(name)] = n;
     return d;
   }
 
-  const Robot& robot() const { return *robot_; }
+  // The robot, for everything that reads its state: refused while another
+  // thread's reset() or step() runs without the GIL.
+  const Robot& robot() const {
+    busy_.check_idle();
+    return *robot_;
+  }
   DiscreteSpace& action_space() { return *action_space_; }
   BoxSpace& observation_space() { return *observation_space_; }
   std::uint64_t seed() const { return seed_; }
@@ -322,9 +340,17 @@ class PyEnv {
   }
 
   double reward(py::handle obs) const {
-    if (formula_) return formula_->eval();
-    if (reward_fn_) return number(reward_fn_(obs), "reward");
-    return 0.0;
+    double r = 0.0;
+    if (formula_) {
+      r = formula_->eval();
+      if (!std::isfinite(r))
+        raise(PyExc_ValueError,
+              fmt::format("reward = {}: the formula \"{}\" gave a non-finite reward", r,
+                          reward_text_));
+    } else if (reward_fn_) {
+      r = finite_number(reward_fn_(obs), "reward");
+    }
+    return r;
   }
 
   py::dict info() const {
@@ -347,6 +373,7 @@ class PyEnv {
   std::uint64_t steps_ = 0;      // steps since the last reset
   std::uint64_t max_steps_ = 0;  // 0: never truncated
   std::size_t goal_ = kNoGoal;   // the index of kGoalSensor, if the robot has it
+  BusyFlag busy_{"Env"};         // set while reset() or step() runs the robot
 };
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -59,18 +60,35 @@ std::vector<double> floats_of(py::handle floats) {
   return out;
 }
 
+// A TypeError naming the argument, for a non-iterable where a sequence is
+// expected (Python's own says only "'int' object is not iterable").
+void check_iterable(py::handle value, std::string_view field, std::string_view expected) {
+  if (!py::isinstance<py::iterable>(value))
+    raise(PyExc_TypeError, fmt::format("{}: expected {}, got {}", field, expected,
+                                       std::string(py::str(value.get_type().attr("__name__")))));
+}
+
 std::vector<std::int64_t> ints_of(py::handle ints, std::string_view field) {
   std::vector<std::int64_t> out;
   if (ints.is_none()) return out;
+  check_iterable(ints, field, "a sequence of integers");
   for (py::handle i : py::reinterpret_borrow<py::iterable>(ints)) out.push_back(integer(i, field));
   return out;
 }
 
-// Wrap widths as tiles3.py reads them: None, False and 0 do not wrap; True is 1.
+// Wrap widths as tiles3.py reads them: None, False and 0 do not wrap; True
+// is 1. A negative width has no meaning (a period of -3 tiles) and is refused.
 std::vector<std::int64_t> widths_of(py::handle widths, std::size_t n_floats) {
+  check_iterable(widths, "wrapwidths", "a sequence of wrap widths (None or 0: no wrap)");
   std::vector<std::int64_t> out;
-  for (py::handle w : py::reinterpret_borrow<py::iterable>(widths))
+  for (py::handle w : py::reinterpret_borrow<py::iterable>(widths)) {
     out.push_back(w.is_none() ? 0 : integer(w, "wrapwidths"));
+    if (out.back() < 0)
+      raise(PyExc_ValueError,
+            fmt::format("wrapwidths[{}] = {} is out of range: expected a width >= 0 (None or 0: "
+                        "no wrap)",
+                        out.size() - 1, out.back()));
+  }
   if (out.size() > n_floats)
     raise(PyExc_ValueError,
           fmt::format("wrapwidths: {} widths for {} floats: expected at most one per float",
@@ -130,15 +148,16 @@ std::size_t modulus(py::handle m, std::string_view field, std::size_t max) {
   return static_cast<std::size_t>(v);
 }
 
-// tiles() and tileswrap() share everything but the widths.
+// tiles() and tileswrap() share everything but the widths (wrapwidths is
+// null for tiles()).
 py::list tile(py::handle iht_or_size, py::handle numtilings, py::handle floats_in,
-              const std::vector<std::int64_t>* widths_in, py::handle ints_in, bool readonly) {
+              const py::handle* wrapwidths, py::handle ints_in, bool readonly) {
   const int n = tilings_of(numtilings);
   const std::vector<double> floats = floats_of(floats_in);
+  const bool wrap = wrapwidths != nullptr;
+  const std::vector<std::int64_t> widths =
+      wrap ? widths_of(*wrapwidths, floats.size()) : std::vector<std::int64_t>{};
   const std::vector<std::int64_t> ints = ints_of(ints_in, "ints");
-  const std::vector<std::int64_t> none;
-  const std::vector<std::int64_t>& widths = widths_in != nullptr ? *widths_in : none;
-  const bool wrap = widths_in != nullptr;
   if (iht_or_size.is_none()) {
     std::vector<std::int64_t> coords(static_cast<std::size_t>(n) *
                                      (1 + floats.size() + ints.size()));
@@ -165,14 +184,17 @@ py::list tile(py::handle iht_or_size, py::handle numtilings, py::handle floats_i
 }
 
 py::list hashed(py::handle m_in, py::handle numtilings, py::handle floats_in,
-                const std::vector<std::int64_t>* widths, py::handle ints_in, std::uint64_t seed) {
+                const py::handle* wrapwidths, py::handle ints_in, py::handle seed_in) {
   const std::size_t m = modulus(m_in, "m", kMaxHashedSize);
   const int n = tilings_of(numtilings);
   const std::vector<double> floats = floats_of(floats_in);
   const std::vector<std::int64_t> ints = ints_of(ints_in, "ints");
+  const std::uint64_t seed = seed_number(seed_in, "seed");
   std::vector<FeatureIndex> out(static_cast<std::size_t>(n));
-  const bool ok = widths != nullptr ? hashed_tileswrap(m, n, floats, *widths, ints, out, seed)
-                                    : hashed_tiles(m, n, floats, ints, out, seed);
+  const bool ok =
+      wrapwidths != nullptr
+          ? hashed_tileswrap(m, n, floats, widths_of(*wrapwidths, floats.size()), ints, out, seed)
+          : hashed_tiles(m, n, floats, ints, out, seed);
   if (!ok) bad_float(floats, n);
   return index_list(out);
 }
@@ -180,7 +202,27 @@ py::list hashed(py::handle m_in, py::handle numtilings, py::handle floats_in,
 // ---- TileCoder -------------------------------------------------------------------------
 
 double dict_number(const py::dict& d, const char* key, double fallback, std::string_view where) {
-  return d.contains(key) ? finite_number(d[key], fmt::format("{}: {}", where, key)) : fallback;
+  return d.contains(key) ? finite_number(d[key], fmt::format("{}.{}", where, key)) : fallback;
+}
+
+// An integer in [lo, hi], checked before it is narrowed (to int, size_t).
+std::int64_t ranged_integer(py::handle value, const std::string& field, std::int64_t lo,
+                            std::int64_t hi) {
+  const std::int64_t v = integer(value, field);
+  if (v < lo || v > hi)
+    raise(PyExc_ValueError, fmt::format("{} = {} is out of range: expected an integer in [{}, {}]",
+                                        field, v, lo, hi));
+  return v;
+}
+
+// wrap is a bool, not anything with a truth value ("no" would be true).
+bool dict_bool(const py::dict& d, const char* key, std::string_view where) {
+  if (!d.contains(key)) return false;
+  const py::object v = d[key];
+  if (PyBool_Check(v.ptr())) return v.ptr() == Py_True;
+  if (py::isinstance(v, py::module_::import("numpy").attr("bool_"))) return py::bool_(v);
+  raise(PyExc_TypeError, fmt::format("{}.{}: expected a bool, got {}", where, key,
+                                     std::string(py::str(v.get_type().attr("__name__")))));
 }
 
 TileCoderConfig coder_config(py::handle inputs, py::handle num_tilings, const std::string& layout,
@@ -188,6 +230,7 @@ TileCoderConfig coder_config(py::handle inputs, py::handle num_tilings, const st
                              py::handle hash_seed, const std::string& name) {
   TileCoderConfig c;
   c.name = name;
+  check_iterable(inputs, "inputs", "a sequence of dicts (one per input)");
   std::size_t k = 0;
   for (py::handle in : py::reinterpret_borrow<py::iterable>(inputs)) {
     const std::string where = fmt::format("inputs[{}]", k++);
@@ -204,17 +247,21 @@ TileCoderConfig coder_config(py::handle inputs, py::handle num_tilings, const st
                                             where, s));
     }
     TileInput t;
-    t.index = d.contains("index") ? static_cast<std::size_t>(std::max<std::int64_t>(
-                                        0, integer(d["index"], where + ": index")))
+    // Ranges wide enough to reach the coder's own checks, narrow enough to
+    // fit the fields they are narrowed to.
+    t.index = d.contains("index") ? static_cast<std::size_t>(ranged_integer(
+                                        d["index"], where + ".index", 0, std::int64_t{1} << 32))
                                   : k - 1;
     t.min = dict_number(d, "min", t.min, where);
     t.max = dict_number(d, "max", t.max, where);
-    t.tiles =
-        d.contains("tiles") ? static_cast<int>(integer(d["tiles"], where + ": tiles")) : t.tiles;
-    t.wrap = d.contains("wrap") && py::bool_(d["wrap"]);
+    if (d.contains("tiles"))
+      t.tiles = static_cast<int>(
+          ranged_integer(d["tiles"], where + ".tiles", 1, std::numeric_limits<int>::max()));
+    t.wrap = dict_bool(d, "wrap", where);
     c.inputs.push_back(t);
   }
-  c.num_tilings = static_cast<int>(integer(num_tilings, "num_tilings"));
+  c.num_tilings = static_cast<int>(
+      ranged_integer(num_tilings, "num_tilings", 1, std::numeric_limits<int>::max()));
   if (layout != "joint" && layout != "independent")
     raise(PyExc_ValueError,
           fmt::format("layout = '{}': expected 'joint' or 'independent'", layout));
@@ -225,7 +272,7 @@ TileCoderConfig coder_config(py::handle inputs, py::handle num_tilings, const st
   const std::int64_t memory = integer(memory_size, "memory_size");
   if (memory < 0) raise(PyExc_ValueError, "memory_size: expected an integer >= 0");
   c.memory_size = static_cast<std::size_t>(memory);
-  c.hash_seed = static_cast<std::uint64_t>(integer(hash_seed, "hash_seed"));
+  c.hash_seed = seed_number(hash_seed, "hash_seed");
   return c;
 }
 
@@ -309,8 +356,7 @@ None. Scale floats first so that one unit spans one tile.)");
       "tileswrap",
       [](py::handle iht, py::handle numtilings, py::handle floats, py::handle wrapwidths,
          py::handle ints, bool readonly, bool readOnly) {
-        const std::vector<std::int64_t> widths = widths_of(wrapwidths, py::len(floats));
-        return tile(iht, numtilings, floats, &widths, ints, readonly || readOnly);
+        return tile(iht, numtilings, floats, &wrapwidths, ints, readonly || readOnly);
       },
       py::arg("ihtORsize"), py::arg("numtilings"), py::arg("floats"), py::arg("wrapwidths"),
       py::arg("ints") = py::none(), py::arg("readonly") = false, py::arg("readOnly") = false,
@@ -321,7 +367,7 @@ wrap, True is 1, missing widths at the end do not wrap.)");
   m.def(
       "hashed_tiles",
       [](py::handle mm, py::handle numtilings, py::handle floats, py::handle ints,
-         std::uint64_t seed) { return hashed(mm, numtilings, floats, nullptr, ints, seed); },
+         py::handle seed) { return hashed(mm, numtilings, floats, nullptr, ints, seed); },
       py::arg("m"), py::arg("numtilings"), py::arg("floats"), py::arg("ints") = py::none(),
       py::arg("seed") = 0,
       "The tiles3 geometry with each tile's coordinates hashed straight to [0, m): no table, "
@@ -329,17 +375,15 @@ wrap, True is 1, missing widths at the end do not wrap.)");
   m.def(
       "hashed_tileswrap",
       [](py::handle mm, py::handle numtilings, py::handle floats, py::handle wrapwidths,
-         py::handle ints, std::uint64_t seed) {
-        const std::vector<std::int64_t> widths = widths_of(wrapwidths, py::len(floats));
-        return hashed(mm, numtilings, floats, &widths, ints, seed);
-      },
+         py::handle ints,
+         py::handle seed) { return hashed(mm, numtilings, floats, &wrapwidths, ints, seed); },
       py::arg("m"), py::arg("numtilings"), py::arg("floats"), py::arg("wrapwidths"),
       py::arg("ints") = py::none(), py::arg("seed") = 0,
       "hashed_tiles() with the tileswrap() geometry.");
   m.def(
       "hash_coords",
-      [](py::handle coords, std::uint64_t seed) {
-        return hash_coords(ints_of(coords, "coords"), seed);
+      [](py::handle coords, py::handle seed) {
+        return hash_coords(ints_of(coords, "coords"), seed_number(seed, "seed"));
       },
       py::arg("coords"), py::arg("seed") = 0,
       "The 64-bit hash of a tuple of integer coordinates that hashed_tiles() reduces mod m.");

@@ -2,12 +2,13 @@
 same predictions as `horde run --log` on the same log; a horde on a robot;
 checkpoints; errors with the CLI's messages."""
 import csv
+import json
 
 import numpy as np
 import pytest
 
 import horde
-from conftest import REPO
+from conftest import HAMMER, REPO, run_python
 
 HORDES = REPO / "examples" / "hordes"
 
@@ -205,3 +206,88 @@ def test_bad_arguments():
     with pytest.raises(TypeError, match="cannot be written in a horde file"):
         horde.Horde(spec=dict(SMALL, clock={"step": None}))
     assert h.counters["observations"] == 0  # nothing was learned from a bad step
+
+
+def test_string_arguments_are_checked():
+    with pytest.raises(TypeError, match=r"^text: expected a str, got int$"):
+        horde.Horde(text=5)
+    with pytest.raises(TypeError, match=r"^builtin: expected a str, got int$"):
+        horde.Horde(builtin=5)
+
+
+def test_a_failed_observation_names_assignment_keeps_the_previous_names():
+    h = horde.Horde(spec=SMALL)
+    h.observation_names = ["y", "x", "extra"]
+    with pytest.raises(KeyError, match='observation_names has no sensor "y"'):
+        h.observation_names = ["x", "z"]
+    assert h.observation_names == ["y", "x", "extra"]
+    with pytest.raises(ValueError, match="observation: 0 readings, but observation_names has 3"):
+        h.observe(np.zeros(0))
+    reference = horde.Horde(spec=SMALL)
+    for y, x in [(0.2, 0.7), (0.9, 0.4), (0.5, 0.1)]:
+        h.step([y, x, 9.0], 0, 0.5)  # in the order of observation_names
+        reference.step({"x": x, "y": y}, 0, 0.5)
+    assert np.any(reference.values() != 0)
+    np.testing.assert_array_equal(h.values(), reference.values())
+    with pytest.raises(TypeError, match="observation_names: expected a sequence of sensor names"):
+        h.observation_names = 5
+    assert h.observation_names == ["y", "x", "extra"]
+    h.observation_names = None
+    assert h.observation_names is None
+
+
+def test_a_failed_observation_names_assignment_does_not_crash():
+    """The reviewer's repro: a half-set mapping let an empty array through to
+    an out-of-bounds read (a segfault)."""
+    p = run_python("""
+import numpy as np, horde
+h = horde.Horde(builtin="nexting.toml")
+try:
+    h.observation_names = h.sensors[:3]
+except KeyError:
+    pass
+for obs in (np.zeros(0), []):
+    try:
+        h.observe(obs)
+    except ValueError:
+        pass
+    h.act(0, 0.5)
+print("ok")
+""")
+    assert p.returncode == 0 and p.stdout.strip() == "ok", (p.returncode, p.stderr[-2000:])
+
+
+def test_track_returns_checks_every_demon_before_changing_anything():
+    h = horde.Horde(spec=SMALL)
+    h.track_returns(["x_soon"])
+    with pytest.raises(KeyError, match='no demon "nope"'):
+        h.track_returns(["y_if_left", "nope"])
+    with pytest.raises(IndexError, match="demon = 7 is out of range"):
+        h.track_returns(7)
+    feed(h, random_stream(100))
+    rows = h.completed_returns()
+    assert len(rows["demon"]) > 0 and set(rows["demon"].tolist()) == {0}  # still x_soon only
+    h.track_returns(1)  # one index
+    feed(h, random_stream(100, seed=2))
+    assert set(h.completed_returns()["demon"].tolist()) == {1}
+
+
+def test_a_horde_refuses_a_second_thread():
+    """Two threads stepping one Horde and a third reading it: each call that
+    meets another thread's observe() raises RuntimeError (before the fix they
+    raced on the engine's state)."""
+    p = run_python(f"""
+import numpy as np, horde
+h = horde.Horde(builtin="nexting.toml")
+obs = np.zeros(len(h.sensors))
+SECONDS = 0.5
+CALLS = [lambda: h.step(obs, 0, 0.5), lambda: h.step(obs, 1, 0.5),
+         lambda: (h.predictions(), h.weights(0), h.counters)]
+{HAMMER}
+""")
+    assert p.returncode == 0, (p.returncode, p.stderr[-2000:])
+    result = json.loads(p.stdout.splitlines()[-1])
+    assert result["other"] == [] and result["busy"] > 0, result
+    h = horde.Horde(spec=SMALL)  # and a Horde used from one thread is unaffected
+    feed(h, random_stream(10))
+    assert h.counters["observations"] == 10

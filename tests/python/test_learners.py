@@ -311,6 +311,89 @@ def test_divergence_raises():
     quiet = horde.Learner("td", 2, alpha=5.0, divergence_limit=None)
     for _ in range(30):
         quiet.update(([0], [1.0]), ([0], [2.0]), 1.0, 0.99)
+    assert abs(quiet.w[0]) > 1e12  # it diverged, unchecked
+    assert quiet.updates == 30
+
+
+def test_a_diverged_update_is_applied_and_chains():
+    """The update that raises DivergedError has been applied (docs/python.md),
+    and the chained learners' next x is its xp."""
+    learner = horde.Learner("totd", 2, alpha=5.0, lambda_=0.5, divergence_limit=1e3)
+    a, b = ([0], [1.0]), ([0], [2.0])
+    x, xp = a, b
+    with pytest.raises(horde.DivergedError) as e:
+        for _ in range(200):
+            learner.update(x, xp, 1.0, 0.99)
+            x, xp = xp, x
+    n = learner.updates
+    assert f"diverged at update {n}:" in str(e.value)
+    assert abs(learner.w[0]) > 1e3 and learner.gamma_t == 0.99
+    try:  # x is the diverged update's xp: a chained stream, whatever it learns
+        learner.update(xp, x, 1.0, 0.99)
+    except horde.DivergedError:
+        pass
+    assert learner.updates == n + 1
+
+
+def test_a_list_of_bools_is_a_dense_mask():
+    mask = horde.Learner("td", 4, alpha=0.5)
+    mask.update([False, True, False, True], [False, False, True, False], 1.0, 0.5)
+    indices = horde.Learner("td", 4, alpha=0.5)
+    indices.update([1, 3], [2], 1.0, 0.5)
+    np.testing.assert_array_equal(mask.w, indices.w)
+    assert mask.w[0] == 0.0  # not index 0 from False
+    dense = np.array([True, False, False, False])
+    assert mask.value([True, False, False, False]) == indices.value(dense)
+    with pytest.raises(TypeError, match=r"x\[1\]: expected an integer feature index, got bool"):
+        mask.update([0, True], [1], 1.0, 0.5)
+    with pytest.raises(TypeError, match=r"x\[1\]: a list that starts with a bool is a dense mask"):
+        mask.update([True, 1, 0, 0], [1], 1.0, 0.5)
+    with pytest.raises(ValueError, match=r"x: a bool array is read as a dense vector of 4 "
+                                         r"features, but it has 2"):
+        mask.update([False, True], [1], 1.0, 0.5)
+    assert mask.updates == 1
+
+
+def test_number_and_index_edge_cases():
+    learner = horde.Learner("td", 4, alpha=0.5)
+    learner.update([0], [1], np.array(1.0), 0.5)  # a 0-d array is a scalar
+    again = horde.Learner("td", 4, alpha=0.5)
+    again.update([0], [1], 1.0, 0.5)
+    np.testing.assert_array_equal(learner.w, again.w)
+    with pytest.raises(ValueError, match=r"x: feature index 9223372036854775808 is out of range"):
+        learner.update(np.array([2**63], dtype=np.uint64), [1], 0.0, 0.5)
+    with pytest.raises(ValueError, match=r"x: feature index 18446744073709551615 is out of range"):
+        learner.update((np.array([2**64 - 1], dtype=np.uint64), [1.0]), [1], 0.0, 0.5)
+    u64 = np.uint64
+    learner.update(np.array([2], dtype=u64), (np.array([3], dtype=u64), [1.0]), 0.0, 0.5)
+    with pytest.raises(ValueError, match=r"^trace_threshold = nan: expected a finite number$"):
+        horde.Learner("td", 4, alpha=0.5, trace_threshold=float("nan"))
+    with pytest.raises(ValueError, match=r"^trace_threshold = -1 is out of range"):
+        horde.Learner("td", 4, alpha=0.5, trace_threshold=-1)
+
+
+def test_assigned_weights_must_be_finite():
+    learner = horde.Learner("gtd", 4, alpha=0.1, eta=0.1)
+    learner.w = [1.0, 2.0, 3.0, 4.0]
+    learner.h = [0.5, 0.5, 0.5, 0.5]
+    with pytest.raises(ValueError, match=r"^w\[2\] = nan: expected finite weights$"):
+        learner.w = [1.0, 1.0, float("nan"), float("inf")]
+    with pytest.raises(ValueError, match=r"^h\[1\] = inf: expected finite weights$"):
+        learner.h = [0.0, float("inf"), 0.0, 0.0]
+    np.testing.assert_array_equal(learner.w, [1.0, 2.0, 3.0, 4.0])  # unchanged
+    np.testing.assert_array_equal(learner.h, [0.5, 0.5, 0.5, 0.5])
+    group = horde.Learner("td", 3, alpha=0.1, n_demons=2)
+    with pytest.raises(ValueError, match=r"^w\[1, 0\] = -inf: expected finite weights$"):
+        group.w = [[0, 0], [-np.inf, 0], [0, 0]]
+    small = horde.Learner("td", 2, alpha=0.1, dtype="float32")
+    with pytest.raises(ValueError, match=r"^w\[0\] = inf"), np.errstate(over="ignore"):
+        small.w = [1e300, 0.0]  # finite, but not as float32
+    assert not small.w.any()
+    control = horde.ControlLearner("q", 4, 2, alpha=0.1)
+    with pytest.raises(ValueError, match=r"^w\[3\] = nan"):
+        control.w = [0, 0, 0, np.nan]
+    learner.w = 0.25  # broadcast, as before
+    assert np.all(learner.w == 0.25)
 
 
 # ---- control learners ------------------------------------------------------------------------
@@ -384,5 +467,13 @@ def test_control_learner_errors():
     with pytest.raises(ValueError, match=r"phi_next: None is allowed only when gamma = 0"):
         q.update(phi(0), 0, None, 1.0, 0.9)
     q.update(phi(0), 0, None, 1.0, 0.0)  # termination
+    with pytest.raises(ValueError, match=r"pi_next: the probabilities sum to 2: expected a "
+                                         r"distribution over the 2 actions"):
+        gq.update(phi(0), 0, phi(1), 1.0, 0.9, pi_next=[1, 1])
+    with pytest.raises(ValueError, match=r"pi_next: the probabilities sum to 0.5"):
+        gq.update(phi(0), 0, phi(1), 1.0, 0.9, pi_next=[0.25, 0.25])
+    assert gq.updates == 0
+    gq.update(phi(0), 0, phi(1), 1.0, 0.9, pi_next=[0.3, 0.7])
+    gq.update(phi(1), 0, phi(2), 1.0, 0.9, pi_next=0.5)  # 0.5 for each action
     with pytest.raises(ValueError, match="needs epsilon"):
         horde.ControlLearner("expected-sarsa", 8, 2, alpha=0.1)

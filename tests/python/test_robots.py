@@ -1,9 +1,12 @@
 """The simulated robots as gymnasium-style environments: episodes repeat for a
 seed, shapes and spaces, truncation, rewards, and errors."""
+import json
+
 import numpy as np
 import pytest
 
 import horde
+from conftest import HAMMER, run_python
 
 ROBOTS = ["critterbot", "kobuki", "dynamixel", "lego"]
 # The Kobuki's camera adds 3,600 channels and most of its cost; off here.
@@ -118,3 +121,51 @@ def test_bad_arguments():
         env.step(9)
     with pytest.raises(ValueError, match=r'action "fwd" is not in'):
         env.step("fwd")
+    with pytest.raises(TypeError, match=r"^action_set: expected a str, got int$"):
+        horde.make_env("critterbot", action_set=3)
+
+
+def test_a_reward_must_be_finite_and_is_computed_after_the_step():
+    env = horde.make_env("critterbot", reward=lambda o: float("nan"))
+    env.reset(seed=1)
+    with pytest.raises(ValueError, match=r"^reward = nan: expected a finite number$"):
+        env.step(0)
+    assert env.steps == 1  # as documented: the robot stepped before its reward was computed
+    env = horde.make_env("critterbot", reward="light0 / 0 + 1")
+    env.reset(seed=1)
+    with pytest.raises(ValueError, match=r'reward = inf: the formula "light0 / 0 \+ 1"'):
+        env.step(0)
+
+    def fails(obs):
+        raise ZeroDivisionError("from the reward")
+    env = horde.make_env("critterbot", reward=fails)
+    env.reset(seed=1)
+    with pytest.raises(ZeroDivisionError, match="from the reward"):
+        env.step(0)
+    assert env.steps == 1 and env.time == pytest.approx(env.time_step)
+
+
+def test_the_reward_callable_may_use_its_env():
+    """The env is busy only while the robot moves, not while the reward runs."""
+    env = horde.make_env("critterbot", reward=lambda o: env.time + len(env.counters()))
+    env.reset(seed=1)
+    _, reward, *_ = env.step(0)
+    assert reward == pytest.approx(env.time + len(env.counters()))
+
+
+def test_an_env_refuses_a_second_thread():
+    """Three threads stepping one Env (the reviewer's segfault) and one reading
+    it: each call that meets another thread's reset() or step() raises
+    RuntimeError."""
+    p = run_python(f"""
+import horde
+env = horde.make_env("critterbot")
+env.reset()
+SECONDS = 0.5
+CALLS = [lambda: env.step(0), lambda: env.step(1), lambda: env.step(2),
+         lambda: (env.time, env.counters(), env.reset())]
+{HAMMER}
+""")
+    assert p.returncode == 0, (p.returncode, p.stderr[-2000:])
+    result = json.loads(p.stdout.splitlines()[-1])
+    assert result["other"] == [] and result["busy"] > 0, result

@@ -2,6 +2,10 @@
 (../shared/reference/tiles3_reference.json), integer sizes hashed as CPython
 hashes tuples, the hashed coder and horde.TileCoder."""
 import json
+import os
+import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -9,11 +13,17 @@ import pytest
 import horde
 from conftest import shared_path
 
+HERE = pathlib.Path(__file__).resolve().parent
+
 REFERENCE = shared_path("reference/tiles3_reference.json")
 
 
 def reference_cases():
     if not REFERENCE.exists():
+        # ctest sets HORDE_SHARED_DIR: there a missing reference is a failure,
+        # not a reason to skip the only check against tiles3.py itself.
+        if "HORDE_SHARED_DIR" in os.environ:
+            pytest.fail(f"no tiles3 reference at {REFERENCE} (HORDE_SHARED_DIR is set)")
         pytest.skip(f"no tiles3 reference at {REFERENCE}")
     return {case["name"]: case for case in json.loads(REFERENCE.read_text())["cases"]}
 
@@ -126,3 +136,95 @@ def test_bad_arguments():
         horde.tiles(16, 4, ["a"])
     with pytest.raises(ValueError, match="wrapwidths: 2 widths for 1 floats"):
         horde.tileswrap(16, 4, [1.0], [2, 3])
+
+
+def test_a_missing_reference_fails_under_ctest(tmp_path):
+    """With HORDE_SHARED_DIR set (as ctest sets it), a missing reference file
+    fails the reference tests instead of skipping them."""
+    env = dict(os.environ, HORDE_SHARED_DIR=str(tmp_path),
+               PYTHONPATH=os.pathsep.join([str(HERE), os.path.dirname(horde.__file__)]))
+    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                        str(HERE / "test_tiles.py"), "-k", "test_iht_sequences"],
+                       capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+    assert p.returncode == 1 and "1 failed" in p.stdout, p.stdout[-2000:]
+    assert "HORDE_SHARED_DIR is set" in p.stdout
+
+
+def test_tile_coder_input_fields_are_checked():
+    def coder(**field):
+        return horde.TileCoder([dict({"min": 0, "max": 1}, **field)])
+    with pytest.raises(ValueError, match=r"^inputs\[0\]\.index = -1 is out of range"):
+        coder(index=-1)
+    with pytest.raises(ValueError, match=r"^inputs\[0\]\.tiles = 4294967300 is out of range"):
+        coder(tiles=2**32 + 4)
+    with pytest.raises(ValueError, match=r"^inputs\[0\]\.tiles = 0 is out of range"):
+        coder(tiles=0)
+    with pytest.raises(TypeError, match=r"^inputs\[0\]\.wrap: expected a bool, got str$"):
+        coder(wrap="no")
+    with pytest.raises(TypeError, match=r"^inputs\[0\]\.wrap: expected a bool, got int$"):
+        coder(wrap=1)
+    with pytest.raises(ValueError, match=r"^inputs\[0\]\.min = nan: expected a finite number"):
+        coder(min=float("nan"))
+    with pytest.raises(ValueError, match=r"^num_tilings = 4294967304 is out of range"):
+        horde.TileCoder([{"min": 0, "max": 1}], num_tilings=2**32 + 8)
+    with pytest.raises(TypeError,
+                       match=r"^inputs: expected a sequence of dicts \(one per input\), got int$"):
+        horde.TileCoder(5)
+    assert coder(wrap=np.True_).size == coder(wrap=True).size
+    assert len(coder(wrap=False)([0.5])) == 8
+    assert coder(index=2).min_inputs == 3
+
+
+def test_wrap_widths_and_sequences_are_checked():
+    with pytest.raises(ValueError,
+                       match=r"^wrapwidths\[1\] = -3 is out of range: expected a width >= 0"):
+        horde.tileswrap(16, 4, [1.0, 2.0], [0, -3])
+    with pytest.raises(ValueError, match=r"^wrapwidths\[0\] = -1 is out of range"):
+        horde.hashed_tileswrap(16, 4, [1.0], [-1])
+    with pytest.raises(TypeError, match=r"^wrapwidths: expected a sequence of wrap widths"):
+        horde.tileswrap(16, 4, [1.0], 5)
+    with pytest.raises(TypeError, match=r"^ints: expected a sequence of integers, got int$"):
+        horde.tiles(horde.IHT(8), 4, [1.0], ints=5)
+    with pytest.raises(TypeError, match=r"^ints: expected a sequence of integers, got int$"):
+        horde.hashed_tiles(16, 4, [1.0], 5)
+    with pytest.raises(TypeError, match=r"^floats: expected a sequence of numbers$"):
+        horde.tileswrap(16, 4, 5, [0])
+    assert horde.tileswrap(16, 4, [1.0], [None]) == horde.tileswrap(16, 4, [1.0], [0])
+
+
+def test_seeds_are_refused_when_negative_everywhere():
+    with pytest.raises(ValueError,
+                       match=r"^seed = -1 is out of range: expected an integer in \[0, 2\^64\)$"):
+        horde.hashed_tiles(16, 4, [1.0], seed=-1)
+    with pytest.raises(ValueError, match=r"^seed = -1 is out of range"):
+        horde.hashed_tileswrap(16, 4, [1.0], [0], seed=-1)
+    with pytest.raises(ValueError, match=r"^seed = -1 is out of range"):
+        horde.hash_coords([1, 2], -1)
+    with pytest.raises(ValueError, match=r"^hash_seed = -1 is out of range"):
+        horde.TileCoder([{"min": 0, "max": 1}], backend="hashed", memory_size=64, hash_seed=-1)
+    with pytest.raises(ValueError, match=r"^seed = 18446744073709551616 is out of range"):
+        horde.hashed_tiles(16, 4, [1.0], seed=2**64)
+    with pytest.raises(TypeError, match=r"^seed: expected an integer, got float$"):
+        horde.hashed_tiles(16, 4, [1.0], seed=1.5)
+    top = 2**64 - 1  # the whole unsigned range is a seed
+    assert len(horde.hashed_tiles(16, 4, [1.0], seed=top)) == 4
+    assert 0 <= horde.hash_coords([1, 2], top) < 2**64
+    coder = horde.TileCoder([{"min": 0, "max": 1}], backend="hashed", memory_size=2**30,
+                            hash_seed=top)
+    assert len(coder([0.5])) == 8
+
+
+def test_non_finite_floats_raise_in_tiles_and_are_missing_in_a_tile_coder():
+    """docs/python.md: tiles() raises and leaves the table untouched; a
+    TileCoder counts the reading in diagnostics and gives it no tiles."""
+    iht = horde.IHT(64)
+    with pytest.raises(ValueError, match=r"floats\[0\] = nan: cannot be tiled"):
+        horde.tiles(iht, 4, [float("nan")])
+    assert iht.count() == 0
+    joint = horde.TileCoder([{"min": 0, "max": 1}, {"min": 0, "max": 1}], num_tilings=4)
+    assert len(joint([np.nan, 0.5])) == 0 and joint.diagnostics["non_finite_inputs"] == 1
+    assert len(joint([np.inf, np.nan])) == 0 and joint.diagnostics["non_finite_inputs"] == 3
+    independent = horde.TileCoder([{"min": 0, "max": 1}, {"min": 0, "max": 1}], num_tilings=4,
+                                  layout="independent")
+    assert len(independent([np.nan, 0.5])) == 4  # the second input's tilings only
+    assert independent.diagnostics["non_finite_inputs"] == 1
