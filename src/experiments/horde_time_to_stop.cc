@@ -98,6 +98,7 @@ constexpr Shape kQuick{.runs = 2, .first_switch = 100, .second_switch = 180, .vi
 // numbering).
 struct RunVisits {
   std::vector<double> prediction;  // q(S_t, stop) on the rest's first step
+  std::vector<double> prediction_td;  // the same from the alpha_h = 0 twin (below)
   std::vector<double> ret;         // the return from that step (steps to stop)
   std::vector<double> speed;       // wheel0_velocity there
   std::vector<int> surface;
@@ -181,6 +182,7 @@ Result<RunVisits> simulate(const HordeSpec& spec, std::uint64_t seed, const Shap
     if (rest && !resting(t - 1)) {
       onset.push_back(t);
       out.prediction.push_back(h.predictions()[0]);
+      out.prediction_td.push_back(h.predictions()[1]);
       out.speed.push_back(obs[wheel_obs]);
       out.surface.push_back(surface);
     }
@@ -194,6 +196,7 @@ Result<RunVisits> simulate(const HordeSpec& spec, std::uint64_t seed, const Shap
 struct SurfaceResult {
   double mean_return = kNaN;       // steps
   double final_prediction = kNaN;  // on the surface's last visit
+  double final_prediction_td = kNaN;  // the alpha_h = 0 twin's
   double error_after = kNaN;       // first `window` visits on the surface
   double error_before = kNaN;      // last `window` visits on it
   double mean_speed = kNaN;        // the wheel's velocity at the rest's start
@@ -213,6 +216,7 @@ std::vector<SurfaceResult> evaluate(const RunVisits& v, const Shape& shape) {
     r.mean_return = mean(g);
     r.mean_speed = mean(w);
     r.final_prediction = v.prediction[to - 1];
+    r.final_prediction_td = v.prediction_td[to - 1];
     r.error_after = mean_abs_error(v.prediction, v.ret, from, from + shape.window);
     r.error_before = mean_abs_error(v.prediction, v.ret, to - shape.window, to);
     out.push_back(r);
@@ -263,19 +267,20 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
         fmt::format("{}: expected one tiling of the wheel's velocity", kHordeFile));
   const TileInput& tiles = std::get<TileCoderConfig>(c0).inputs[0];
 
-  Table visits({"run", "visit", "surface", "speed", "prediction", "return", "abs_error"});
+  Table visits({"run", "visit", "surface", "speed", "prediction", "return", "abs_error",
+                "prediction_td"});
   for (std::size_t run = 0; run < runs.size(); ++run)
     for (std::size_t k = 0; k < runs[run].prediction.size(); ++k) {
       const RunVisits& v = runs[run];
       visits.add({static_cast<std::int64_t>(run), static_cast<std::int64_t>(k + 1),
                   std::string(kSurfaces[v.surface[k]]), v.speed[k], v.prediction[k], v.ret[k],
-                  std::abs(v.prediction[k] - v.ret[k])});
+                  std::abs(v.prediction[k] - v.ret[k]), v.prediction_td[k]});
     }
   if (Status s = report.write_csv("visits.csv", visits); !s.ok()) return s;
 
   Table summary({"surface", "visits", "speed_at_rest_start", "mean_return_steps",
                  "mean_return_seconds", "final_prediction", "abs_error_first_visits",
-                 "abs_error_last_visits"});
+                 "abs_error_last_visits", "final_prediction_td"});
   const std::size_t bounds[] = {0, shape.first_switch, shape.second_switch, shape.visits};
   std::vector<double> after, before;
   for (std::size_t s = 0; s < kNumSurfaces; ++s) {
@@ -283,12 +288,14 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
     const double y = over_runs(results, s, &SurfaceResult::final_prediction);
     const double ea = over_runs(results, s, &SurfaceResult::error_after);
     const double eb = over_runs(results, s, &SurfaceResult::error_before);
+    const double y_td = over_runs(results, s, &SurfaceResult::final_prediction_td);
     summary.add({std::string(kSurfaces[s]), static_cast<std::int64_t>(bounds[s + 1] - bounds[s]),
                  over_runs(results, s, &SurfaceResult::mean_speed), g, g * spec.time_step, y, ea,
-                 eb});
+                 eb, y_td});
     const std::string name = kSurfaces[s];
     out->set("mean_return_" + name, g);
     out->set("final_prediction_" + name, y);
+    out->set("final_prediction_td_" + name, y_td);
     out->set((s == 0 ? "error_first_visits_" : "error_after_switch_") + name, ea);
     out->set("error_before_next_switch_" + name, eb);
     if (s > 0) after.push_back(ea), before.push_back(eb);
@@ -339,29 +346,51 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
                .series = {{.csv = "visits.csv", .x = "visit", .y = "return",
                            .label = "return", .where = {"run=0"}, .style = "points"},
                           {.csv = "visits.csv", .x = "visit", .y = "prediction",
-                           .label = "prediction", .where = {"run=0"}}},
+                           .label = "prediction (GQ, the paper's demon)", .where = {"run=0"}},
+                          {.csv = "visits.csv", .x = "visit", .y = "prediction_td",
+                           .label = "prediction with alpha_h = 0 (off-policy TD)",
+                           .where = {"run=0"}, .style = "dashed"}},
                .vlines = {static_cast<double>(shape.first_switch) + 0.5,
                           static_cast<double>(shape.second_switch) + 0.5},
                .caption = "Like figure 3: carpet, then air, then wood (dotted lines: the "
-                          "switches). The prediction follows each new surface's return."});
+                          "switches). The prediction follows each new surface's return; dashed: "
+                          "the same demon with alpha_h = 0."});
   report.heading("Our numbers");
   report.table(summary);
+  // How far below the return a surface's final prediction is, in percent.
+  auto below = [&](const std::string& surface, const std::string& twin) {
+    return 100.0 * (1.0 - out->number("final_prediction_" + twin + surface) /
+                              out->number("mean_return_" + surface));
+  };
   report.text(fmt::format(
       "Stopping takes {:.1f} steps on carpet, {:.1f} in the air and {:.1f} on wood ({:.2f}, "
       "{:.2f} and {:.2f} s; docs/robots/critterbot.md measured 0.27, 0.78 and 1.56 s). The "
       "prediction ends each surface at {:.1f}, {:.1f} and {:.1f}. Right after the switch to air "
       "the error is {:.1f} steps and falls to {:.2f} before the next switch; after the switch to "
-      "wood it is {:.1f} and falls to {:.2f}: the demon adapts to each surface, as in figure 3. "
-      "The prediction is the value of the whole region of high velocity, so on air and wood (where the "
-      "wheel spends a few steps in it while slowing) it lies a little below the return from "
-      "the region's first step.",
+      "wood it is {:.1f} and falls to {:.2f}: the demon adapts to each surface, as in figure 3.\n\n"
+      "It settles below the return, the more so the longer the stop ({:.0f} %, {:.0f} % and "
+      "{:.0f} % below on carpet, air and wood), and the cause is GQ's gradient correction. "
+      "While the wheel slows within one tile, x(S_t+1, stop) = x(S_t, stop), gamma = 1 and "
+      "rho = 1, so the trace settles at x / (1 - lambda) and GQ's two updates become "
+      "proportional: theta gains alpha (delta / (1 - lambda) - w.x) x and w gains alpha_w "
+      "times the same, so theta - (alpha / alpha_w) w does not move on these steps. w soaks up "
+      "the self-transitions' TD error and theta's gain on them falls towards 0; only the "
+      "tile's entry and exit steps move theta - 100 w, and the drift back to the TD answer "
+      "takes far more visits than a surface gets. The twin demon `{}_td`, identical but for "
+      "alpha_h = 0 (h stays 0: off-policy TD(lambda)), ends each surface at {:.1f}, {:.1f} and "
+      "{:.1f} ({:.0f} %, {:.0f} % and {:.0f} % below): what is left is the constant step size, "
+      "which leaves a tile's value at its lowest on entry, where the prediction is read.",
       out->number("mean_return_carpet"), out->number("mean_return_air"),
       out->number("mean_return_wood"), out->number("mean_return_carpet") * spec.time_step,
       out->number("mean_return_air") * spec.time_step,
       out->number("mean_return_wood") * spec.time_step, out->number("final_prediction_carpet"),
       out->number("final_prediction_air"), out->number("final_prediction_wood"),
       out->number("error_after_switch_air"), out->number("error_before_next_switch_air"),
-      out->number("error_after_switch_wood"), out->number("error_before_next_switch_wood")));
+      out->number("error_after_switch_wood"), out->number("error_before_next_switch_wood"),
+      below("carpet", ""), below("air", ""), below("wood", ""), d.name,
+      out->number("final_prediction_td_carpet"), out->number("final_prediction_td_air"),
+      out->number("final_prediction_td_wood"), below("carpet", "td_"), below("air", "td_"),
+      below("wood", "td_")));
   report.heading("Simplifications");
   report.text(
       "The paper's velocity threshold and the region's bounds are not given: we stop at "
@@ -384,6 +413,17 @@ Result<ExperimentResult> run_horde_time_to_stop(const ExperimentOptions& options
   if (!spec.ok()) return spec.status();
   if (spec.value().demons.size() != 1)
     return Status::InvalidArgument(fmt::format("{}: expected one demon", kHordeFile));
+  // A twin of the paper's demon with alpha_h = 0 (GQ without its gradient
+  // correction: off-policy TD(lambda)), to show where the paper's demon's
+  // gap to the return comes from. It learns beside the first, which it does
+  // not change: each demon has its own weights.
+  {
+    DemonSpec twin = spec.value().demons[0];
+    twin.name += "_td";
+    twin.learner.params.alpha_h = 0.0;
+    spec.value().demons.push_back(std::move(twin));
+    if (Status st = fill_dependencies(&spec.value()); !st.ok()) return st;
+  }
   const Shape shape = options.quick ? kQuick : kFull;
 
   std::vector<RunVisits> runs(shape.runs);

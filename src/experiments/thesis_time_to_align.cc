@@ -1297,7 +1297,11 @@ Result<ExperimentResult> run_thesis_time_to_align(const ExperimentOptions& optio
         "equals phi(S_t, A_t) on most steps, and once h tracks the expected TD error the "
         "correction term cancels most of the TD update: the larger eta, the slower the values "
         "grow, and with lambda = 0.5 and importance ratios of up to 1 / 0.1 = 10 in the trace "
-        "they can drift upward instead.",
+        "they can drift upward instead. The correction term is (h . e) phibar', as in GQ(lambda) "
+        "and the project's contract (ALGORITHMS.md); the thesis' eq. 5.10 prints (x_t . h) "
+        "there, which agrees only at lambda = 0: with rho up to 10 in the trace, e is much "
+        "larger than x_t and so is our correction. If the thesis ran its printed equation, "
+        "that may be why its Greedy-GQ did best.",
         runs));
     report.table(eta_means);
   }

@@ -75,11 +75,11 @@ TEST(HordeTimeToStop, QuickPredictionTracksTheSurfaceChange) {
   EXPECT_NEAR(air, 26.0, 3.0);
   EXPECT_NEAR(wood, 52.0, 5.0);
   // The prediction moved up towards each new surface's return after each
-  // switch. It ends below the return, more so for the longer stops: the
-  // constant step size leaves each region's value at its lowest on entry,
-  // and GQ's correction term takes a little of every self-transition's
-  // gain (docs/experiments/horde-time-to-stop.md), about 15 % on carpet and
-  // 35 % on wood with the paper's alpha = 0.1.
+  // switch. It ends below the return, more so for the longer stops: while
+  // the wheel slows within one tile GQ's h absorbs the self-transitions' TD
+  // error (theta - (alpha / alpha_h) h does not move on them), about 15 % on
+  // carpet and 35 % on wood with the paper's step sizes; the constant step
+  // size adds a little (a tile's value is at its lowest on entry).
   const double y_carpet = e.number("final_prediction_carpet");
   const double y_air = e.number("final_prediction_air");
   const double y_wood = e.number("final_prediction_wood");
@@ -89,6 +89,18 @@ TEST(HordeTimeToStop, QuickPredictionTracksTheSurfaceChange) {
   EXPECT_GT(y_air, 0.6 * air);
   EXPECT_GT(y_wood, 0.5 * wood);
   for (double y_over_g : {y_carpet / carpet, y_air / air, y_wood / wood}) EXPECT_LT(y_over_g, 1.05);
+  // The twin demon without the gradient correction (alpha_h = 0) is left
+  // with the step-size deficit alone: within 20 % of the return (6, 10 and
+  // 13 % below in quick mode).
+  for (const char* surface : {"carpet", "air", "wood"}) {
+    SCOPED_TRACE(surface);
+    const double g = e.number(std::string("mean_return_") + surface);
+    const double y_gq = e.number(std::string("final_prediction_") + surface);
+    const double y_td = e.number(std::string("final_prediction_td_") + surface);
+    EXPECT_GT(y_td, y_gq);
+    EXPECT_GT(y_td, (1.0 - 0.2) * g);
+    EXPECT_LT(y_td, 1.05 * g);
+  }
   // ... and the error right after each switch falls well before the next.
   for (const char* s : {"air", "wood"}) {
     SCOPED_TRACE(s);
