@@ -25,7 +25,11 @@ set(HORDE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
 if(HORDE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # Not position-independent: at -O0, UBSan's check descriptors give the
+  # test binary 115 MB of data and 2.8 million dynamic relocations, which a
+  # PIE resolves at every start (0.5 s for `horde --help`; the CLI tests start
+  # thousands of processes). -no-pie resolves them at link time: 0.3 s.
+  add_link_options(-fsanitize=address,undefined -no-pie)
 endif()
 
 find_package(tomlplusplus REQUIRED)
@@ -95,6 +99,10 @@ if(HORDE_BUILD_TESTS)
   target_compile_options(horde_tests PRIVATE ${HORDE_WARNINGS})
   target_include_directories(horde_tests PRIVATE ${PROJECT_SOURCE_DIR}/src
                                                  ${PROJECT_SOURCE_DIR}/tests)
+  # Every test file parses GoogleTest and the same standard headers: parsed
+  # once, they save about 1 s of compiler time per file (docs/performance.md).
+  target_precompile_headers(horde_tests PRIVATE <gtest/gtest.h> <algorithm> <cmath>
+                            <filesystem> <map> <memory> <span> <string> <vector>)
   target_link_libraries(horde_tests PRIVATE horde_core GTest::gtest GTest::gtest_main
                                             GTest::gmock Eigen3::Eigen)
   target_compile_definitions(horde_tests PRIVATE
