@@ -65,6 +65,20 @@ void progress(const ExperimentOptions& options, std::string_view name, std::stri
   std::cerr << fmt::format("horde experiment {}: {}\n", name, line);
 }
 
+RunProgress::RunProgress(const ExperimentOptions& options, std::string_view name,
+                         std::string what, std::size_t total, std::chrono::seconds period)
+    : options_(options), name_(name), what_(std::move(what)), total_(total), period_(period),
+      last_(std::chrono::steady_clock::now()) {}
+
+void RunProgress::done() {
+  std::lock_guard<std::mutex> lock(mu_);
+  ++done_;
+  const auto now = std::chrono::steady_clock::now();
+  if (done_ < total_ && now - last_ < period_) return;
+  last_ = now;
+  progress(options_, name_, fmt::format("{} {}/{} done", what_, done_, total_));
+}
+
 double mean(std::span<const double> v) {
   if (v.empty()) return std::nan("");
   double s = 0.0;

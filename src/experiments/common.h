@@ -3,8 +3,10 @@
 #ifndef HORDE_SRC_EXPERIMENTS_COMMON_H_
 #define HORDE_SRC_EXPERIMENTS_COMMON_H_
 
+#include <chrono>
 #include <cstddef>
 #include <functional>
+#include <mutex>
 #include <span>
 #include <string>
 #include <string_view>
@@ -34,6 +36,25 @@ Status parallel_for(std::size_t n, std::size_t threads,
 
 // Prints "horde experiment NAME: line" on stderr when options.progress.
 void progress(const ExperimentOptions& options, std::string_view name, std::string_view line);
+
+// "what done/total" progress lines for work finishing on many threads, at
+// most one every `period` (and the last one always).
+class RunProgress {
+ public:
+  RunProgress(const ExperimentOptions& options, std::string_view name, std::string what,
+              std::size_t total, std::chrono::seconds period = std::chrono::seconds(2));
+  void done();  // thread-safe
+
+ private:
+  const ExperimentOptions& options_;
+  std::string name_;
+  std::string what_;
+  std::size_t total_;
+  std::chrono::seconds period_;
+  std::mutex mu_;
+  std::size_t done_ = 0;
+  std::chrono::steady_clock::time_point last_;
+};
 
 // Mean and standard error (sample sd / sqrt(n); 0 for n < 2).
 double mean(std::span<const double> v);

@@ -75,7 +75,6 @@ struct Plan {
 
 Plan make_plan(bool quick) {
   Plan p;
-  if (const char* e = std::getenv("HLS_PASSES")) p.passes = std::strtoul(e, nullptr, 10);  // EXPLORATION
   if (!quick) return p;
   p.training_steps = 5'000;
   p.passes = 1;
@@ -141,12 +140,6 @@ Result<Setup> make_setup(std::uint64_t seed) {
   s.light = s.robot_sensor[s.signal_sensor[light]];
   s.light_name = s.spec.signals[light].name;
   s.feature_set = d.feature_set;
-  if (const char* e = std::getenv("HLS_ALPHA")) {  // EXPLORATION ONLY
-    s.spec.demons[0].learner.params.alpha = std::atof(e);
-    s.spec.demons[0].learner.params.alpha_h = std::atof(e) / 100;
-  }
-  if (const char* e = std::getenv("HLS_LAMBDA")) s.spec.demons[0].lambda = Expression::constant(std::atof(e));
-  if (const char* e = std::getenv("HLS_PASSES")) s.robot.seed += 0 * std::atoi(e);
   for (const FeatureComponentConfig& c : s.spec.feature_sets[s.feature_set].config.components)
     if (const auto* t = std::get_if<TileCoderConfig>(&c))
       for (const TileInput& in : t->inputs)

@@ -503,30 +503,6 @@ Result<std::vector<double>> run_episode(const Setup& s, Robot& robot, const Cont
   return sums;
 }
 
-// Progress lines from many threads, one every few seconds at most.
-class Ticker {
- public:
-  Ticker(const ExperimentOptions& options, std::string what, std::size_t total)
-      : options_(options), what_(std::move(what)), total_(total),
-        last_(std::chrono::steady_clock::now()) {}
-  void tick() {
-    const std::size_t done = ++done_;
-    std::lock_guard<std::mutex> lock(mu_);
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last_ < std::chrono::seconds(5) && done != total_) return;
-    last_ = now;
-    progress(options_, kName, fmt::format("{} {}/{}", what_, done, total_));
-  }
-
- private:
-  const ExperimentOptions& options_;
-  std::string what_;
-  std::size_t total_;
-  std::atomic<std::size_t> done_{0};
-  std::mutex mu_;
-  std::chrono::steady_clock::time_point last_;
-};
-
 // One evaluation of one demon at one snapshot: what the learning curves plot.
 struct CurvePoint {
   std::string phase;  // "off-policy" or "on-policy"
@@ -612,7 +588,8 @@ Status evaluate(const Setup& s, const Plan& plan, const std::vector<Snapshot>& o
                                  static_cast<double>(plan.oracle_headings),
                       .seed = derive_seed(options.seed, {13, a, h})});
 
-  Ticker ticker(options, "evaluation runs", jobs.size() + n_demons);
+  RunProgress ticker(options, kName, "evaluation runs", jobs.size() + n_demons,
+                     std::chrono::seconds(5));
   RobotPool pool(s.robot);
   Status st = parallel_for(jobs.size(), worker_threads(options), [&](std::size_t i) -> Status {
     const Job& job = jobs[i];
@@ -629,7 +606,7 @@ Status evaluate(const Setup& s, const Plan& plan, const std::vector<Snapshot>& o
       for (std::size_t k = 0; k < n_demons; ++k)
         (*job.row)[k] = normalise(s.cumulant_name[k], means.value()[s.cumulant_sensor[k]]);
     }
-    ticker.tick();
+    ticker.done();
     return Status::Ok();
   });
   if (!st.ok()) return st;
@@ -642,7 +619,7 @@ Status evaluate(const Setup& s, const Plan& plan, const std::vector<Snapshot>& o
         run_episode(s, *robot.value(), {.snapshot = &offpolicy.back(), .weights = k}, 0.0,
                     plan.trace_steps, derive_seed(options.seed, {14, k}), &out->traces[k]);
     pool.release(std::move(robot).value());
-    ticker.tick();
+    ticker.done();
     return means.ok() ? Status::Ok() : means.status();
   });
 }
@@ -840,7 +817,7 @@ Result<ExperimentResult> run_horde_spinning_control(const ExperimentOptions& opt
   if (on_demons.empty())
     for (std::size_t k = 0; k < s.spec.demons.size(); ++k) on_demons.push_back(k);
   std::vector<std::vector<Snapshot>> learned(1 + on_demons.size());
-  Ticker ticker(options, "learning runs", learned.size());
+  RunProgress ticker(options, kName, "learning runs", learned.size(), std::chrono::seconds(5));
   Status st = parallel_for(learned.size(), worker_threads(options), [&](std::size_t j) -> Status {
     Result<std::vector<Snapshot>> snaps = Status::InvalidArgument("unset");
     if (j == 0) {
@@ -854,7 +831,7 @@ Result<ExperimentResult> run_horde_spinning_control(const ExperimentOptions& opt
     }
     if (!snaps.ok()) return snaps.status();
     learned[j] = std::move(snaps).value();
-    ticker.tick();
+    ticker.done();
     return Status::Ok();
   });
   if (!st.ok()) return st;

@@ -253,27 +253,6 @@ RegionResult evaluate_region(const RunTrace& trace, int forward, double lo, cons
 
 std::string region_label(double lo) { return fmt::format("{:.0f}-{:.0f}", lo, lo + 9); }
 
-// Progress lines, at most one every two seconds.
-class Progress {
- public:
-  Progress(const ExperimentOptions& o, std::size_t total) : options_(o), total_(total) {}
-  void done() {
-    std::lock_guard<std::mutex> lock(mu_);
-    ++done_;
-    const auto now = std::chrono::steady_clock::now();
-    if (done_ < total_ && now - last_ < std::chrono::seconds(2)) return;
-    last_ = now;
-    progress(options_, kName, fmt::format("run {}/{} done", done_, total_));
-  }
-
- private:
-  const ExperimentOptions& options_;
-  std::size_t total_;
-  std::size_t done_ = 0;
-  std::mutex mu_;
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
-
 Status write_report(const ExperimentOptions& options, const Shape& shape, const HordeSpec& spec,
                     const std::vector<std::vector<RegionResult>>& results,
                     ExperimentResult* out, double wall) {
@@ -396,7 +375,7 @@ Result<ExperimentResult> run_horde_time_to_obstacle(const ExperimentOptions& opt
   const Shape shape = options.quick ? kQuick : kFull;
 
   std::vector<std::vector<RegionResult>> results(shape.runs);
-  Progress bar(options, shape.runs);
+  RunProgress bar(options, kName, "runs", shape.runs);
   Status s = parallel_for(shape.runs, worker_threads(options), [&](std::size_t run) -> Status {
     Result<RunTrace> trace = simulate(spec.value(), options.seed + run, shape.steps);
     if (!trace.ok()) return trace.status();

@@ -224,26 +224,6 @@ std::vector<SurfaceResult> evaluate(const RunVisits& v, const Shape& shape) {
   return out;
 }
 
-class Progress {
- public:
-  Progress(const ExperimentOptions& o, std::size_t total) : options_(o), total_(total) {}
-  void done() {
-    std::lock_guard<std::mutex> lock(mu_);
-    ++done_;
-    const auto now = std::chrono::steady_clock::now();
-    if (done_ < total_ && now - last_ < std::chrono::seconds(2)) return;
-    last_ = now;
-    progress(options_, kName, fmt::format("run {}/{} done", done_, total_));
-  }
-
- private:
-  const ExperimentOptions& options_;
-  std::size_t total_;
-  std::size_t done_ = 0;
-  std::mutex mu_;
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
-
 // The mean over runs of one field of the per-surface results.
 double over_runs(const std::vector<std::vector<SurfaceResult>>& results, std::size_t s,
                  double SurfaceResult::*field) {
@@ -428,7 +408,7 @@ Result<ExperimentResult> run_horde_time_to_stop(const ExperimentOptions& options
 
   std::vector<RunVisits> runs(shape.runs);
   std::vector<std::vector<SurfaceResult>> results(shape.runs);
-  Progress bar(options, shape.runs);
+  RunProgress bar(options, kName, "runs", shape.runs);
   Status s = parallel_for(shape.runs, worker_threads(options), [&](std::size_t run) -> Status {
     Result<RunVisits> v = simulate(spec.value(), options.seed + run, shape);
     if (!v.ok()) return v.status();

@@ -492,26 +492,6 @@ SetStats set_stats(std::span<const RunResult> runs) {
   return s;
 }
 
-class Progress {
- public:
-  Progress(const ExperimentOptions& o, std::size_t total) : options_(o), total_(total) {}
-  void done() {
-    std::lock_guard<std::mutex> lock(mu_);
-    ++done_;
-    const auto now = std::chrono::steady_clock::now();
-    if (done_ < total_ && now - last_ < std::chrono::seconds(3)) return;
-    last_ = now;
-    progress(options_, kName, fmt::format("{}/{} runs done", done_, total_));
-  }
-
- private:
-  const ExperimentOptions& options_;
-  std::size_t total_;
-  std::size_t done_ = 0;
-  std::mutex mu_;
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
-
 // The per-agent summary across every run and every set.
 struct AgentSummary {
   double total = 0.0, total_se = 0.0;
@@ -758,7 +738,7 @@ Result<ExperimentResult> run_lego_light_seeker(const ExperimentOptions& options)
   const std::size_t tasks = agents.size() * runs;
   std::vector<RunResult> results(tasks);
   std::vector<std::vector<double>> noise;
-  Progress bar(options, tasks);
+  RunProgress bar(options, kName, "runs", tasks, std::chrono::seconds(3));
   Status s = parallel_for(tasks + 1, worker_threads(options), [&](std::size_t k) -> Status {
     if (k == tasks) {
       Result<std::vector<std::vector<double>>> n = noise_samples(options.seed, shape.noise_samples);
