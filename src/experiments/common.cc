@@ -65,6 +65,45 @@ void progress(const ExperimentOptions& options, std::string_view name, std::stri
   std::cerr << fmt::format("horde experiment {}: {}\n", name, line);
 }
 
+void SensorWiring::fill(std::span<const double> readings, std::span<double> observation,
+                        std::span<double> signals) const {
+  for (std::size_t i = 0; i < robot_sensor.size(); ++i) observation[i] = readings[robot_sensor[i]];
+  signals_of(observation, signals);
+}
+
+void SensorWiring::signals_of(std::span<const double> observation,
+                              std::span<double> signals) const {
+  for (std::size_t i = 0; i < signals.size(); ++i)
+    signals[i] = signal_sensor[i] == kNone ? std::nan("") : observation[signal_sensor[i]];
+}
+
+Result<SensorWiring> wire_sensors(std::string_view experiment, const HordeSpec& spec,
+                                  const RobotInfo& robot) {
+  SensorWiring w;
+  w.signal_sensor.assign(spec.signals.size(), kNone);
+  for (std::size_t i : spec.sensor_signals()) {
+    const auto it = std::find_if(robot.sensors.begin(), robot.sensors.end(),
+                                 [&](const SensorInfo& r) { return r.name == spec.signals[i].sensor; });
+    if (it == robot.sensors.end())
+      return Status::InvalidArgument(fmt::format("{}: the {} has no sensor \"{}\"", experiment,
+                                                 robot.name, spec.signals[i].sensor));
+    w.signal_sensor[i] = w.robot_sensor.size();
+    w.robot_sensor.push_back(static_cast<std::size_t>(it - robot.sensors.begin()));
+  }
+  return w;
+}
+
+Status check_features_read_sensors(std::string_view experiment, const HordeSpec& spec,
+                                   const SensorWiring& wiring, std::size_t set) {
+  for (const FeatureComponentConfig& c : spec.feature_sets[set].config.components)
+    if (const auto* t = std::get_if<TileCoderConfig>(&c))
+      for (const TileInput& in : t->inputs)
+        if (wiring.signal_sensor[in.index] == kNone)
+          return Status::InvalidArgument(
+              fmt::format("{}: the features must read sensors only", experiment));
+  return Status::Ok();
+}
+
 RunProgress::RunProgress(const ExperimentOptions& options, std::string_view name,
                          std::string what, std::size_t total, std::chrono::seconds period)
     : options_(options), name_(name), what_(std::move(what)), total_(total), period_(period),

@@ -10,10 +10,12 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "horde/experiments/experiment.h"
 #include "horde/experiments/sweep.h"
 #include "horde/questions/horde_spec.h"
+#include "horde/robots/robot.h"
 #include "horde/util/status.h"
 
 namespace horde::experiments {
@@ -55,6 +57,28 @@ class RunProgress {
   std::size_t done_ = 0;
   std::chrono::steady_clock::time_point last_;
 };
+
+// How a robot's readings reach a horde, for the experiments that rebuild a
+// demon's greedy policy from its weights with a mirror of the engine's
+// feature set: which reading each of the horde's sensors is, and which of
+// those each signal is.
+struct SensorWiring {
+  std::vector<std::size_t> robot_sensor;   // (horde sensors) index into the robot's readings
+  std::vector<std::size_t> signal_sensor;  // (signals) horde sensor index, kNone if derived
+
+  // The horde's observation, then the mirror's signals (derived ones NaN).
+  void fill(std::span<const double> readings, std::span<double> observation,
+            std::span<double> signals) const;
+  void signals_of(std::span<const double> observation, std::span<double> signals) const;
+};
+// Wires every sensor signal of `spec` to the robot's reading of that name;
+// an error naming the experiment and the sensor the robot lacks.
+Result<SensorWiring> wire_sensors(std::string_view experiment, const HordeSpec& spec,
+                                  const RobotInfo& robot);
+// An error unless every tile input of feature set `set` reads a sensor (a
+// mirror cannot compute derived signals).
+Status check_features_read_sensors(std::string_view experiment, const HordeSpec& spec,
+                                   const SensorWiring& wiring, std::size_t set);
 
 // Mean and standard error (sample sd / sqrt(n); 0 for n < 2).
 double mean(std::span<const double> v);

@@ -83,11 +83,9 @@ Plan make_plan(bool quick) {
 }
 
 // The spec and how the robot's readings reach it.
-struct Setup {
+struct Setup : SensorWiring {
   HordeSpec spec;
   RobotOptions robot;
-  std::vector<std::size_t> robot_sensor;   // (engine sensors) index into the robot's readings
-  std::vector<std::size_t> signal_sensor;  // (signals) engine sensor index, kNone if derived
   std::vector<double> behaviour;           // the file's behaviour policy: fixed probabilities
   std::size_t light = 0;                   // the robot sensor the cumulant scales
   std::string light_name;
@@ -106,20 +104,9 @@ Result<Setup> make_setup(std::uint64_t seed) {
     return Status::InvalidArgument(std::string(kName) +
                                    ": the horde file's actions are not the Critterbot's wheels27");
   const RobotInfo& info = robot.value()->info();
-  auto sensor_index = [&](const std::string& name) {
-    for (std::size_t i = 0; i < info.sensors.size(); ++i)
-      if (info.sensors[i].name == name) return i;
-    return kNone;
-  };
-  s.signal_sensor.assign(s.spec.signals.size(), kNone);
-  for (std::size_t i : s.spec.sensor_signals()) {
-    const std::size_t r = sensor_index(s.spec.signals[i].sensor);
-    if (r == kNone)
-      return Status::InvalidArgument(fmt::format("{}: the Critterbot has no sensor \"{}\"", kName,
-                                                 s.spec.signals[i].sensor));
-    s.signal_sensor[i] = s.robot_sensor.size();
-    s.robot_sensor.push_back(r);
-  }
+  Result<SensorWiring> wiring = wire_sensors(kName, s.spec, info);
+  if (!wiring.ok()) return wiring.status();
+  static_cast<SensorWiring&>(s) = std::move(wiring).value();
   if (s.spec.demons.size() != 1 || s.spec.demons[0].kind != DemonSpec::Kind::kControl)
     return Status::InvalidArgument(std::string(kName) + ": the file must have one control demon");
   if (s.spec.behaviour == kNone ||
@@ -140,22 +127,9 @@ Result<Setup> make_setup(std::uint64_t seed) {
   s.light = s.robot_sensor[s.signal_sensor[light]];
   s.light_name = s.spec.signals[light].name;
   s.feature_set = d.feature_set;
-  for (const FeatureComponentConfig& c : s.spec.feature_sets[s.feature_set].config.components)
-    if (const auto* t = std::get_if<TileCoderConfig>(&c))
-      for (const TileInput& in : t->inputs)
-        if (s.signal_sensor[in.index] == kNone)
-          return Status::InvalidArgument(std::string(kName) +
-                                         ": the features must read sensors only");
+  if (Status st = check_features_read_sensors(kName, s.spec, s, s.feature_set); !st.ok())
+    return st;
   return s;
-}
-
-// The engine's observation and the signals a mirror feature set reads
-// (derived signals NaN: make_setup() checked that no feature reads one).
-void fill_inputs(const Setup& s, std::span<const double> readings, std::span<double> observation,
-                 std::span<double> signals) {
-  for (std::size_t i = 0; i < s.robot_sensor.size(); ++i) observation[i] = readings[s.robot_sensor[i]];
-  for (std::size_t i = 0; i < signals.size(); ++i)
-    signals[i] = s.signal_sensor[i] == kNone ? std::nan("") : observation[s.signal_sensor[i]];
 }
 
 // The training set: the observations S_0 .. S_N (engine sensors) and the
@@ -184,7 +158,7 @@ Result<TrainingSet> record(const Setup& s, std::size_t steps, std::uint64_t seed
   std::mt19937_64 rng(derive_seed(seed, {1}));
   for (std::size_t t = 0;; ++t) {
     robot.observe(readings);
-    fill_inputs(s, readings, observation, signals);
+    s.fill(readings, observation, signals);
     data.observations.insert(data.observations.end(), observation.begin(), observation.end());
     if (t == steps) break;
     const std::size_t a = sample_action(s.behaviour, rng);
@@ -219,8 +193,7 @@ Result<std::vector<Snapshot>> learn(const Setup& s, const TrainingSet& data, std
     for (std::size_t t = 0; t <= data.actions.size(); ++t) {
       const std::span<const double> obs = data.observation(t);
       horde.observe(obs);
-      for (std::size_t i = 0; i < signals.size(); ++i)
-        signals[i] = s.signal_sensor[i] == kNone ? std::nan("") : obs[s.signal_sensor[i]];
+      s.signals_of(obs, signals);
       mirror.compute(signals, &x);  // the IHT sees what the engine's sees
       if (t == data.actions.size()) break;
       horde.behaviour(probs);
@@ -262,7 +235,7 @@ Result<std::vector<double>> test_run(const Setup& s, const Snapshot* snapshot, s
     if (t == steps) break;
     std::size_t a = 0;
     if (snapshot) {
-      fill_inputs(s, readings, observation, signals);
+      s.fill(readings, observation, signals);
       features->compute(signals, &x);
       stacked_action_values(*features, s.spec.feature_sets[s.feature_set].shared, x.view(),
                             snapshot->w, q);

@@ -268,11 +268,9 @@ Plan make_plan(bool quick) {
 }
 
 // The spec and how the robot's readings reach it.
-struct Setup {
+struct Setup : SensorWiring {
   HordeSpec spec;
   RobotOptions robot;
-  std::vector<std::size_t> robot_sensor;  // (engine sensors) index into the robot's readings
-  std::vector<std::size_t> signal_sensor;  // (signals) engine sensor index, or kNone if derived
   std::vector<std::size_t> cumulant_sensor;  // (demons) robot sensor of the demon's cumulant
   std::vector<std::string> cumulant_name;    // (demons) that sensor's name
   std::size_t feature_set = 0;
@@ -301,15 +299,9 @@ Result<Setup> make_setup(std::uint64_t seed) {
       if (info.sensors[i].name == name) return i;
     return kNone;
   };
-  s.signal_sensor.assign(s.spec.signals.size(), kNone);
-  for (std::size_t i : s.spec.sensor_signals()) {
-    const std::size_t r = sensor_index(s.spec.signals[i].sensor);
-    if (r == kNone)
-      return Status::InvalidArgument(fmt::format("{}: the Critterbot has no sensor \"{}\"", kName,
-                                                 s.spec.signals[i].sensor));
-    s.signal_sensor[i] = s.robot_sensor.size();
-    s.robot_sensor.push_back(r);
-  }
+  Result<SensorWiring> wiring = wire_sensors(kName, s.spec, info);
+  if (!wiring.ok()) return wiring.status();
+  static_cast<SensorWiring&>(s) = std::move(wiring).value();
   for (const DemonSpec& d : s.spec.demons) {
     if (d.kind != DemonSpec::Kind::kControl || d.cumulant.kind != Expression::Kind::kSignal ||
         s.signal_sensor[d.cumulant.index] == kNone || d.feature_set != s.spec.demons[0].feature_set)
@@ -325,25 +317,11 @@ Result<Setup> make_setup(std::uint64_t seed) {
   Result<HordeSpec> question = spinning_question(std::move(s.spec));
   if (!question.ok()) return question.status();
   s.spec = std::move(question).value();
-  for (const FeatureComponentConfig& c : s.spec.feature_sets[s.feature_set].config.components)
-    if (const auto* t = std::get_if<TileCoderConfig>(&c))
-      for (const TileInput& in : t->inputs)
-        if (s.signal_sensor[in.index] == kNone)
-          return Status::InvalidArgument(std::string(kName) +
-                                         ": the features must read sensors only");
+  if (Status st = check_features_read_sensors(kName, s.spec, s, s.feature_set); !st.ok())
+    return st;
   s.mag_x = sensor_index("mag_x");
   s.mag_y = sensor_index("mag_y");
   return s;
-}
-
-// Turns the robot's readings into the engine's observation and the signals
-// array a mirror feature set reads (derived signals are NaN: make_setup()
-// checked that no feature reads one).
-void fill_inputs(const Setup& s, std::span<const double> readings, std::span<double> observation,
-                 std::span<double> signals) {
-  for (std::size_t i = 0; i < s.robot_sensor.size(); ++i) observation[i] = readings[s.robot_sensor[i]];
-  for (std::size_t i = 0; i < signals.size(); ++i)
-    signals[i] = s.signal_sensor[i] == kNone ? std::nan("") : observation[s.signal_sensor[i]];
 }
 
 // A copy of learning at one moment: the step, the mirror feature set (its IHT)
@@ -381,7 +359,7 @@ Result<std::vector<Snapshot>> learn(const Setup& s, const HordeSpec& spec, const
   int previous = kNoAction;
   for (std::uint64_t t = 0;; ++t) {
     robot.observe(readings);
-    fill_inputs(s, readings, observation, signals);
+    s.fill(readings, observation, signals);
     horde.observe(observation);
     mirror.compute(signals, previous, &x);  // the IHT sees what the engine's sees
     if (t % every == 0 || t == steps) {
@@ -486,7 +464,7 @@ Result<std::vector<double>> run_episode(const Setup& s, Robot& robot, const Cont
     if (t == steps) break;
     std::size_t a = 0;
     if (control.snapshot) {
-      fill_inputs(s, readings, observation, signals);
+      s.fill(readings, observation, signals);
       features->compute(signals, previous, &x);
       stacked_action_values(*features, shared, x.view(), control.snapshot->w[control.weights], q);
       a = greedy_action(q);
