@@ -123,21 +123,6 @@ class TraceSink final : public ReturnSink {
   RunTrace* trace_;
 };
 
-// The positions of the horde's sensors in the robot's observation.
-Result<std::vector<std::size_t>> sensor_map(const Horde& horde, const Robot& robot) {
-  std::vector<std::size_t> map;
-  for (const std::string& name : horde.sensors()) {
-    const auto& sensors = robot.info().sensors;
-    auto it = std::find_if(sensors.begin(), sensors.end(),
-                           [&](const SensorInfo& s) { return s.name == name; });
-    if (it == sensors.end())
-      return Status::InvalidArgument(
-          fmt::format("{}: the critterbot has no sensor \"{}\"", kHordeFile, name));
-    map.push_back(static_cast<std::size_t>(it - sensors.begin()));
-  }
-  return map;
-}
-
 // The horde's action index of each phase of the timer.
 Result<std::vector<int>> phase_actions(const HordeSpec& spec, const Robot& robot) {
   if (spec.actions != robot.action_set().actions)
@@ -160,7 +145,7 @@ Result<RunTrace> simulate(const HordeSpec& spec, std::uint64_t seed, std::uint64
   if (!robot.ok()) return robot.status();
   Result<std::unique_ptr<Horde>> horde = Horde::create(spec);
   if (!horde.ok()) return horde.status();
-  Result<std::vector<std::size_t>> map = sensor_map(*horde.value(), *robot.value());
+  Result<SensorWiring> map = wire_sensors(kName, spec, robot.value()->info());
   if (!map.ok()) return map.status();
   Result<std::vector<int>> phase = phase_actions(spec, *robot.value());
   if (!phase.ok()) return phase.status();
@@ -185,7 +170,7 @@ Result<RunTrace> simulate(const HordeSpec& spec, std::uint64_t seed, std::uint64
   std::vector<double> obs(h.sensors().size());
   for (std::uint64_t t = 0; t < steps; ++t) {
     r.observe(readings);
-    for (std::size_t k = 0; k < obs.size(); ++k) obs[k] = readings[map.value()[k]];
+    for (std::size_t k = 0; k < obs.size(); ++k) obs[k] = readings[map.value().robot_sensor[k]];
     h.observe(obs, &sink);
     // The timer decides alone: b(A_t|S_t) = 1, so rho_t = pi(A_t|S_t) is 1
     // on forward steps and 0 on the others.

@@ -116,20 +116,6 @@ class ReturnsByStep final : public ReturnSink {
   std::vector<double>* ret_;
 };
 
-Result<std::vector<std::size_t>> sensor_map(const Horde& horde, const Robot& robot) {
-  std::vector<std::size_t> map;
-  const auto& sensors = robot.info().sensors;
-  for (const std::string& name : horde.sensors()) {
-    auto it = std::find_if(sensors.begin(), sensors.end(),
-                           [&](const SensorInfo& s) { return s.name == name; });
-    if (it == sensors.end())
-      return Status::InvalidArgument(
-          fmt::format("{}: the critterbot has no sensor \"{}\"", kHordeFile, name));
-    map.push_back(static_cast<std::size_t>(it - sensors.begin()));
-  }
-  return map;
-}
-
 // One run: spin and rest on the timer, the floor switched after the
 // schedule's visits, the horde learning live.
 Result<RunVisits> simulate(const HordeSpec& spec, std::uint64_t seed, const Shape& shape) {
@@ -143,7 +129,7 @@ Result<RunVisits> simulate(const HordeSpec& spec, std::uint64_t seed, const Shap
   Result<std::unique_ptr<Horde>> horde = Horde::create(spec);
   if (!horde.ok()) return horde.status();
   Horde& h = *horde.value();
-  Result<std::vector<std::size_t>> map = sensor_map(h, r);
+  Result<SensorWiring> map = wire_sensors(kName, spec, r.info());
   if (!map.ok()) return map.status();
   const std::size_t spin = spec.find_action("spin"), stop = spec.find_action("stop");
   const std::size_t wheel = spec.find_signal("wheel0_velocity");
@@ -175,7 +161,7 @@ Result<RunVisits> simulate(const HordeSpec& spec, std::uint64_t seed, const Shap
       }
     }
     r.observe(readings);
-    for (std::size_t k = 0; k < obs.size(); ++k) obs[k] = readings[map.value()[k]];
+    for (std::size_t k = 0; k < obs.size(); ++k) obs[k] = readings[map.value().robot_sensor[k]];
     h.observe(obs, &sink);
     const std::size_t a = rest ? stop : spin;
     h.act(a, 1.0);  // the timer decides alone: b = 1
