@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """horde.Learner("gtd") against a straightforward dense-numpy GTD(lambda) on the
-same stream (issue 6, item 5): seconds per update and the ratio.
+same stream: seconds per update and the ratio.
 
 The stream: a random walk on [0, 1) tile-coded with horde.tiles (8 tilings of
 8 tiles, an IHT of N_FEATURES), off-policy (the target always goes right, the

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """A Python loop stepping a horde of 1,099 demons against the same run through
-the CLI (issue 6: the Python loop may be at most 20 % slower).
+the CLI (the project's goal: the Python loop at most 20 % slower).
 
 Both replay one recorded Critterbot log through examples/hordes/critterbot.toml:
 the CLI as `horde run critterbot.toml --log run.csv --quiet`, Python as

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Writes a synthetic sensorimotor log (docs/sensorimotor-log.md) for the
 example horde files: every sensor a smooth random walk inside its range,
-actions uniformly random. Until the simulated robots (issue 4) record real
-logs, this gives `horde run` something to learn from.
+actions uniformly random: something for `horde run` to learn from without a
+robot (a simulated robot's `--record` gives real logs).
 
     python3 examples/logs/random_log.py nexting 5000 > /tmp/nexting.csv
 """

@@ -26,8 +26,8 @@
 #include <nlohmann/json.hpp>
 
 #include "horde/features/feature_set.h"
-#include "horde/horde/horde.h"
-#include "horde/horde/workloads.h"
+#include "horde/engine/horde.h"
+#include "bench/workloads.h"
 #include "horde/learners/registry.h"
 
 namespace horde::cli {
@@ -38,17 +38,17 @@ using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kMiB = 1024.0 * 1024.0;
 
-// The goals of issue 3.
+// The project's goals for the engine (docs/performance.md).
 constexpr double kGoalStepsPerSecond = 10.0;
 constexpr double kGoalBandwidthFraction = 0.5;
 constexpr double kGoalSpeedup = 10.0;
 constexpr double kGoalConstantCost = 0.10;  // |late / early - 1|
 
-// Where the constant-cost check's late window starts by default. The issue
-// asks for steps 1,000,000-1,001,000; on the 2-core development machine that
-// takes about 20 minutes for both workloads even with the demons / 50, so the
+// Where the constant-cost check's late window starts by default. The goal
+// is stated for steps 1,000,000-1,001,000; on a 2-core machine that takes
+// about 20 minutes for both workloads even with the demons / 50, so the
 // default compares steps 1,000-2,000 with 100,000-101,000 (about 2 minutes)
-// and --constant-cost-steps 1000000 (or --full-length) runs the issue's
+// and --constant-cost-steps 1000000 (or --full-length) runs the goal's
 // length.
 constexpr std::size_t kDefaultLateStep = 100'000;
 
@@ -214,7 +214,7 @@ std::vector<Workload> workloads(const std::string& which) {
   return out;
 }
 
-// What a spec is, in the counts the issue states.
+// What a spec is, in the counts its goals are stated for.
 struct Shape {
   std::size_t demons = 0;
   std::size_t features = 0;
@@ -797,11 +797,11 @@ int run_bench(const BenchFlags& f) {
           fmt::format("{}-{}", grouped(c.early.first), grouped(c.early.first + c.early.length)),
           1e3 * c.fresh_wall_s, "", 1e3 * c.fresh_cpu_s);
       if (c.late.first != 1'000'000)
-        std::cout << "  (the issue's late window is steps 1,000,000-1,001,000: "
+        std::cout << "  (the goal's late window is steps 1,000,000-1,001,000: "
                      "--constant-cost-steps 1000000)\n";
       if (!c.peak_reset)
         std::cout << "  (the peak could not be reset: ru_maxrss includes earlier runs)\n";
-      // Two verdicts. The issue's windows, one after the other in the run,
+      // Two verdicts. The goal's windows, one after the other in the run,
       // judged on process CPU time with one engine thread (else on the
       // median wall time); on a shared machine they also measure how the
       // machine changed between them. And the interleaved comparison, which
@@ -833,7 +833,7 @@ int run_bench(const BenchFlags& f) {
           .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
           .met = std::fabs(inter - 1.0) <= kGoalConstantCost,
           .basis = "cpu, blocks"});
-      // Not goals of the issue: the work per step (the engine's own count of
+      // Checks beside the goals: the work per step (the engine's own count of
       // bytes touched, which no other job changes) and the memory allocated
       // must not grow (the resident set may, as preallocated storage is
       // first touched).
@@ -868,8 +868,8 @@ int run_bench(const BenchFlags& f) {
             << (threads == 1 ? "; [cpu ...] after a wall figure is the same figure from it" : "")
             << "; mean / median: of the wall time per step)\n";
   if (f.quick)
-    std::cout << "(--quick: every workload scaled down and run briefly; these are not the "
-                 "issue's figures)\n";
+    std::cout << "(--quick: every workload scaled down and run briefly; the goals are stated "
+                 "for the full-size run)\n";
   std::cout.flush();
 
   if (json_out) {
@@ -957,7 +957,7 @@ Subcommand add_bench_command(CLI::App& app) {
   auto flags = std::make_shared<BenchFlags>();
   BenchFlags& f = *flags;
   CLI::App* cmd = app.add_subcommand(
-      "bench", "Measure the issue-3 benchmark hordes (nexting, scaling) against their goals");
+      "bench", "Measure the benchmark hordes (nexting, scaling) against the project's goals");
   cmd->add_option("--workload", f.workload, "which workload: nexting, scaling or all (default)")
       ->check(CLI::IsMember({"nexting", "scaling", "all"}));
   f.steps_opt = cmd->add_option("--steps", f.steps,
@@ -973,7 +973,7 @@ Subcommand add_bench_command(CLI::App& app) {
                 "divided by 50");
   cmd->add_option("--constant-cost-steps", f.constant_steps,
                   "the constant-cost check compares steps 1,000-2,000 with steps N-(N+1,000) "
-                  "(default 100000; the issue's check is 1000000; 0 skips it)");
+                  "(default 100000; the goal is stated for 1000000; 0 skips it)");
   cmd->add_option("--json", f.json, "also write every figure to this JSON file");
   cmd->footer(
       "Prints a table on stdout: each goal as measured value, goal, met / NOT met.\n"

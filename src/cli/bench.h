@@ -1,5 +1,5 @@
-// `horde bench`: the benchmarks of issue 3, measured in one run and printed
-// against their goals.
+// `horde bench`: the engine's benchmarks, measured in one run and printed
+// against the project's goals.
 //
 //   horde bench                          # both workloads, a few minutes
 //   horde bench --workload nexting --threads 2 --json nexting.json
@@ -18,12 +18,12 @@
 //    (Horde::bytes_touched_per_step) against this machine's memory bandwidth,
 //    measured here with a large memcpy;
 //  - constant cost: the time per step over steps 1,000-2,000 and over a late
-//    window, and the peak and current resident memory at both. The issue's
+//    window, and the peak and current resident memory at both. The goal's
 //    late window is steps 1,000,000-1,001,000; full size that takes hours on
-//    the 2-core machine, so the check runs on the same workloads with the
+//    a 2-core machine, so the check runs on the same workloads with the
 //    demons divided by 50 (--full-length: full size), and by default its late
 //    window is steps 100,000-101,000 (--constant-cost-steps 1000000: the
-//    issue's).
+//    goal's).
 // Every goal is printed as measured value, goal, met / NOT met. The exit
 // code is 0 whether or not goals are met (it is a measurement), 2 on a bad
 // flag, 1 on an internal error. Details: docs/performance.md.

@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "horde/horde/horde.h"
+#include "horde/engine/horde.h"
 #include "horde/questions/horde_file.h"
 
 namespace horde::cli {

@@ -17,7 +17,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "cli/transition_log.h"
+#include "horde/streams/transition_log.h"
 #include "horde/learners/registry.h"
 
 namespace horde::cli {

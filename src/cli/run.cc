@@ -14,15 +14,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli/report.h"
-#include "horde/horde/horde.h"
+#include "horde/run/run_report.h"
+#include "horde/engine/horde.h"
 #include "horde/questions/horde_file.h"
 #include "horde/robots/robot.h"
 #include "horde/streams/live_stream.h"
 #include "horde/streams/log_stream.h"
 #include "horde/streams/recording.h"
 #include "horde/streams/robot_stream.h"
-#include "util/embedded.h"
+#include "horde/run/shipped.h"
 
 namespace horde::cli {
 namespace {
@@ -128,7 +128,7 @@ std::string join(const std::vector<std::string>& v) {
 // The horde file: the one named, or the embedded default.
 Result<HordeSpec> load_spec(const RunFlags& f) {
   if (!f.hordefile.empty()) return load_horde_file(f.hordefile);
-  const std::optional<std::string_view> text = embedded_file(kDefaultHorde);
+  const std::optional<std::string_view> text = shipped_file(kDefaultHorde);
   if (!text) return Status::NotFound(fmt::format("the default horde {} is not built in", kDefaultHorde));
   return parse_horde_file(std::string(*text), fmt::format("(built in) {}", kDefaultHorde));
 }

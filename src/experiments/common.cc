@@ -11,12 +11,12 @@
 #include <fmt/format.h>
 
 #include "horde/questions/horde_file.h"
-#include "util/embedded.h"
+#include "horde/run/shipped.h"
 
 namespace horde::experiments {
 
 Result<std::string> shipped_text(std::string_view file) {
-  const std::optional<std::string_view> text = embedded_file(file);
+  const std::optional<std::string_view> text = shipped_file(file);
   if (!text) return Status::NotFound(fmt::format("no shipped file named \"{}\"", file));
   return std::string(*text);
 }

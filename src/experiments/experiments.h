@@ -17,7 +17,7 @@ Result<ExperimentResult> run_horde_light_seeking(const ExperimentOptions& option
 Result<ExperimentResult> run_thesis_dynamixel(const ExperimentOptions& options);
 Result<ExperimentResult> run_thesis_collision(const ExperimentOptions& options);
 Result<ExperimentResult> run_thesis_time_to_align(const ExperimentOptions& options);
-// The Lego light seeker (seed 004).
+// The Lego light seeker ("Reinforcement Learning in a Noisy Environment: Light-seeking Robot").
 Result<ExperimentResult> run_lego_light_seeker(const ExperimentOptions& options);
 
 // The sweep tasks of the thesis' case studies.

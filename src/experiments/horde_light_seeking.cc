@@ -36,14 +36,14 @@
 
 #include "experiments/common.h"
 #include "experiments/experiments.h"
-#include "horde/experiments/report.h"
+#include "horde/report/report.h"
 #include "horde/features/feature_set.h"
-#include "horde/horde/horde.h"
+#include "horde/engine/horde.h"
 #include "horde/robots/robot.h"
 
 namespace horde::experiments {
 
-// Defined in horde_spinning_control.cc (experiments.h belongs to the lead).
+// Defined in horde_spinning_control.cc.
 void stacked_action_values(const FeatureSet& set, const std::vector<bool>& shared, SparseView x,
                            std::span<const double> w, std::span<double> q);
 std::size_t greedy_action(std::span<const double> q);

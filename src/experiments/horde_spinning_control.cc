@@ -48,16 +48,15 @@
 
 #include "experiments/common.h"
 #include "experiments/experiments.h"
-#include "horde/experiments/report.h"
+#include "horde/report/report.h"
 #include "horde/features/feature_set.h"
-#include "horde/horde/horde.h"
+#include "horde/engine/horde.h"
 #include "horde/robots/robot.h"
 
 namespace horde::experiments {
 
 // ---------------------------------------------------------------------------
-// Pieces shared with horde_light_seeking.cc and the tests (which declare them;
-// experiments.h belongs to the lead).
+// Pieces shared with horde_light_seeking.cc and the tests (which declare them).
 
 // q(s, a) = w . phi(s, a) for every action a, from x(s) as the engine stacks
 // it (horde.cc, docs/horde-file.md): the unshared components of x(s) are

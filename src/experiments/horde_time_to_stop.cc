@@ -26,8 +26,8 @@
 
 #include "experiments/common.h"
 #include "experiments/experiments.h"
-#include "horde/experiments/report.h"
-#include "horde/horde/horde.h"
+#include "horde/report/report.h"
+#include "horde/engine/horde.h"
 #include "horde/robots/robot.h"
 
 namespace horde::experiments {

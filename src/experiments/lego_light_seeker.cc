@@ -1,4 +1,4 @@
-// lego-light-seeker: the whole of seed 004, "Reinforcement Learning in a
+// lego-light-seeker: the whole of the paper "Reinforcement Learning in a
 // Noisy Environment: Light-seeking Robot", on the simulated Lego robot
 // (docs/robots/lego.md).
 //
@@ -34,7 +34,7 @@
 
 #include "experiments/common.h"
 #include "experiments/experiments.h"
-#include "horde/experiments/report.h"
+#include "horde/report/report.h"
 #include "horde/features/action_features.h"
 #include "horde/features/feature_set.h"
 #include "horde/learners/control_registry.h"
@@ -545,7 +545,7 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
                     const std::vector<std::vector<double>>& noise, ExperimentResult* out,
                     double wall) {
   Result<Report> created =
-      Report::create(options.out_dir, "Lego light seeker (seed 004, tables 1-3, figures 2-4)");
+      Report::create(options.out_dir, "Lego light seeker (tables 1-3, figures 2-4)");
   if (!created.ok()) return created.status();
   Report& report = created.value();
 
@@ -612,7 +612,7 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
 
   report.heading("What the paper did and found");
   report.text(
-      "Seed 004 (\"Reinforcement Learning in a Noisy Environment: Light-seeking Robot\"): a Lego "
+      "The paper \"Reinforcement Learning in a Noisy Environment: Light-seeking Robot\": a Lego "
       "Mindstorms robot reads its light sensor straight ahead and about 15 degrees to each side "
       "after each of five 450 ms actions; the forward reading is the reward and a reading of 80 "
       "the goal; it starts about 110 cm from a lamp, facing it, and is put back by hand when it "

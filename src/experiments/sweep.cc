@@ -36,7 +36,7 @@
 #include <vector>
 
 #include "experiments/common.h"
-#include "horde/experiments/report.h"
+#include "horde/report/report.h"
 
 namespace horde {
 namespace {

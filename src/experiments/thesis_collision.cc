@@ -33,8 +33,8 @@
 
 #include "experiments/common.h"
 #include "experiments/experiments.h"
-#include "horde/compiled_expression.h"
-#include "horde/experiments/report.h"
+#include "horde/questions/compiled_expression.h"
+#include "horde/report/report.h"
 #include "horde/features/feature_set.h"
 #include "horde/learners/registry.h"
 #include "horde/robots/robot.h"
@@ -116,7 +116,7 @@ std::vector<std::pair<int, int>> random_pixels(std::uint64_t seed, int width, in
 }
 
 // psi0 = 1 / max_{s,a} max(pi, mu) and psi_max = 1 / min_{s,a} max(pi, mu)
-// (ALGORITHMS.md, after Mahmood et al. 2017) over the actions either policy
+// (docs/learners.md, after Mahmood et al. 2017) over the actions either policy
 // takes; both policies are the same in every state here.
 std::pair<double, double> abtd_psi(std::span<const double> pi, std::span<const double> b) {
   double hi = 0.0, lo = std::numeric_limits<double>::infinity();
@@ -309,7 +309,7 @@ struct RunData final : SweepRunData {
   std::size_t eval_every = 0;  // learning steps between evaluation points
   double lambda = 0.0;         // the horde file's lambda
   bool double_precision = false;  // the horde file's [engine] precision
-  double psi0 = 1.0;           // ABTD's psi0 and psi_max (ALGORITHMS.md)
+  double psi0 = 1.0;           // ABTD's psi0 and psi_max (docs/learners.md)
   double psi_max = 1.0;
   std::vector<double> b, pi;  // (actions)
   // The recorded states: x of state k is indices[offsets[k] .. offsets[k + 1]).

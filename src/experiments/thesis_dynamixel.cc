@@ -25,8 +25,8 @@
 
 #include "experiments/common.h"
 #include "experiments/experiments.h"
-#include "horde/compiled_expression.h"
-#include "horde/experiments/report.h"
+#include "horde/questions/compiled_expression.h"
+#include "horde/report/report.h"
 #include "horde/features/feature_set.h"
 #include "horde/learners/registry.h"
 #include "horde/questions/horde_spec.h"
@@ -255,7 +255,7 @@ Status record_stream(const Question& q, const RunShape& shape, Robot& servo, Dra
 }
 
 // ABTD's psi0 = 1 / max_{s,a} max(pi, b) and psi_max = 1 / min_{s,a}
-// max(pi, b) (ALGORITHMS.md); the policies here do not depend on the state.
+// max(pi, b) (docs/learners.md); the policies here do not depend on the state.
 void abtd_constants(const Question& q, RunData* data) {
   double hi = 0.0, lo = 1.0;
   for (std::size_t a = 0; a < q.pi.size(); ++a) {

@@ -72,7 +72,7 @@ struct RunData final : SweepRunData {
   // gamma(S_t), t = 0 .. steps.
   std::vector<double> gamma;
   std::vector<EvalSample> samples;
-  // ABTD's task constants (ALGORITHMS.md): 1 / max_{s,a} max(pi, mu) and
+  // ABTD's task constants (docs/learners.md): 1 / max_{s,a} max(pi, mu) and
   // 1 / min_{s,a} max(pi, mu) over the two actions.
   double psi0 = 1.0;
   double psi_max = 1.0;

@@ -34,8 +34,8 @@
 
 #include "experiments/common.h"
 #include "experiments/experiments.h"
-#include "horde/compiled_expression.h"
-#include "horde/experiments/report.h"
+#include "horde/questions/compiled_expression.h"
+#include "horde/report/report.h"
 #include "horde/features/action_features.h"
 #include "horde/features/feature_set.h"
 #include "horde/learners/control_registry.h"
@@ -1298,7 +1298,7 @@ Result<ExperimentResult> run_thesis_time_to_align(const ExperimentOptions& optio
         "correction term cancels most of the TD update: the larger eta, the slower the values "
         "grow, and with lambda = 0.5 and importance ratios of up to 1 / 0.1 = 10 in the trace "
         "they can drift upward instead. The correction term is (h . e) phibar', as in GQ(lambda) "
-        "and the project's contract (ALGORITHMS.md); the thesis' eq. 5.10 prints (x_t . h) "
+        "and the project's contract (docs/learners.md); the thesis' eq. 5.10 prints (x_t . h) "
         "there, which agrees only at lambda = 0: with rho up to 10 in the trace, e is much "
         "larger than x_t and so is our correction. If the thesis ran its printed equation, "
         "that may be why its Greedy-GQ did best.",

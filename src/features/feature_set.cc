@@ -7,7 +7,7 @@
 #include <type_traits>
 #include <utility>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 
 namespace horde {
 namespace {

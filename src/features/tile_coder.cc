@@ -10,7 +10,7 @@
 #include "features/hash_mix.h"
 #include "features/tiling.h"
 #include "horde/features/hashed_tiles.h"
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 
 namespace horde {
 namespace {

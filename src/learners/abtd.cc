@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -36,7 +36,7 @@ void ABTD<Real, Trace>::do_update(const Transition& t, std::span<const double> c
   // w += alpha rho_t delta_t z_t   (thesis eq. 5.8, rho_t folded into delta_t there)
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_ * t.rho_t * delta_[k];
   kernels::axpy_trace(w, z_, coef_.data());
-  // nu_t = min(psi, 1 / max(pi_t, mu_t))   (Mahmood et al. 2017; ALGORITHMS.md)
+  // nu_t = min(psi, 1 / max(pi_t, mu_t))   (Mahmood et al. 2017; docs/learners.md)
   const double nu_t = std::min(psi_, 1.0 / std::max(t.pi_t, t.mu_t));
   nu_pi_tm1_ = nu_t * t.pi_t;
 }
@@ -49,7 +49,7 @@ double ABTD<Real, Trace>::max_abs_touched(const Transition& t) const {
 template <typename Real, typename Trace>
 void ABTD<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("nu_pi_tm1", nu_pi_tm1_);
 }
 

@@ -12,6 +12,7 @@
 #include <span>
 
 #include "horde/features/sparse_vector.h"
+#include "horde/util/argmax.h"
 #include "horde/learners/weights.h"
 #include "horde/traces/dense_trace.h"
 #include "horde/traces/sparse_trace.h"
@@ -24,15 +25,6 @@ namespace horde::kernels {
 template <typename Real>
 void action_values(const WeightMatrix<Real>& w, std::span<const SparseView> phi, double* q) {
   for (std::size_t a = 0; a < phi.size(); ++a) dot(w, phi[a], q + a);
-}
-
-// The index of the largest q[a]: the lowest index among exact ties; a NaN
-// never wins (all NaN gives 0). REQUIRES: q is not empty.
-inline std::size_t argmax(std::span<const double> q) {
-  std::size_t best = 0;
-  for (std::size_t a = 1; a < q.size(); ++a)
-    if (q[a] > q[best] || (q[best] != q[best] && q[a] == q[a])) best = a;
-  return best;
 }
 
 // max |w(i, 0)| over the features of phi[a] for every action a.

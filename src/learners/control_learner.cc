@@ -2,7 +2,7 @@
 
 #include <cassert>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/control_kernels.h"
 
 namespace horde {

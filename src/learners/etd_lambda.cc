@@ -1,6 +1,6 @@
 #include "horde/learners/etd_lambda.h"
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -46,7 +46,7 @@ double ETDLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
 template <typename Real, typename Trace>
 void ETDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("F", F_);
   v.visit("rho_tm1", rho_tm1_);
 }

@@ -1,6 +1,6 @@
 #include "horde/learners/etd_lambda_beta.h"
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -47,7 +47,7 @@ double ETDLambdaBeta<Real, Trace>::max_abs_touched(const Transition& t) const {
 template <typename Real, typename Trace>
 void ETDLambdaBeta<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("F", F_);
   v.visit("rho_tm1", rho_tm1_);
 }

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -28,7 +28,7 @@ void ExpectedSarsa<Real>::do_update(const ActionTransition& t, double cumulant, 
   double q_bar_tp1 = 0.0;
   if (!t.phi_tp1.empty()) {
     kernels::action_values(w, t.phi_tp1, this->q_tp1_.data());
-    const std::size_t a_star_tp1 = kernels::argmax(this->q_tp1_);
+    const std::size_t a_star_tp1 = argmax(this->q_tp1_);
     double sum = 0.0;
     for (std::size_t a = 0; a < n_actions; ++a) sum += this->q_tp1_[a];
     q_bar_tp1 = epsilon_ * sum / static_cast<double>(n_actions) +

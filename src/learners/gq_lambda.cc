@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -93,7 +93,7 @@ void GQLambda<Real, Trace>::set_h(std::span<const double> in) {
 template <typename Real, typename Trace>
 void GQLambda<Real, Trace>::visit_state(StateVisitor& v) {
   ControlLearner<Real>::visit_state(v);
-  v.visit("e", e_);
+  e_.visit_state(v, "e");
   v.visit("h", h_.data());
 }
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -29,11 +29,11 @@ void GreedyABQ<Real, Trace>::do_update(const ActionTransition& t, double cumulan
 
   // The greedy actions and delta_t, from the weights before the update.
   kernels::action_values(w, t.phi_t, this->q_t_.data());
-  const std::size_t a_star_t = kernels::argmax(this->q_t_);
+  const std::size_t a_star_t = argmax(this->q_t_);
   double q_star_tp1 = 0.0;
   if (!t.phi_tp1.empty()) {
     kernels::action_values(w, t.phi_tp1, this->q_tp1_.data());
-    q_star_tp1 = this->q_tp1_[kernels::argmax(this->q_tp1_)];
+    q_star_tp1 = this->q_tp1_[argmax(this->q_tp1_)];
   }
   // Thesis eq. 5.11: delta_t = C + (1 - gamma_tp1) Z + gamma_tp1 w.phi(S_tp1, A*_tp1)
   //                            - w.phi(S_t, A_t)
@@ -59,7 +59,7 @@ double GreedyABQ<Real, Trace>::max_abs_touched(const ActionTransition& t) const 
 template <typename Real, typename Trace>
 void GreedyABQ<Real, Trace>::visit_state(StateVisitor& v) {
   ControlLearner<Real>::visit_state(v);
-  v.visit("e", e_);
+  e_.visit_state(v, "e");
 }
 
 HORDE_INSTANTIATE_CONTROL_LEARNER(GreedyABQ);

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -29,13 +29,13 @@ void GreedyGQLambda<Real, Trace>::do_update(const ActionTransition& t, double cu
 
   // The greedy actions at S_t and S_{t+1}, from the weights before the update.
   kernels::action_values(w, t.phi_t, this->q_t_.data());
-  const std::size_t a_star_t = kernels::argmax(this->q_t_);
+  const std::size_t a_star_t = argmax(this->q_t_);
   const bool has_next = !t.phi_tp1.empty();
   std::size_t a_star_tp1 = 0;
   double q_star_tp1 = 0.0;
   if (has_next) {
     kernels::action_values(w, t.phi_tp1, this->q_tp1_.data());
-    a_star_tp1 = kernels::argmax(this->q_tp1_);
+    a_star_tp1 = argmax(this->q_tp1_);
     q_star_tp1 = this->q_tp1_[a_star_tp1];
   }
 
@@ -86,7 +86,7 @@ void GreedyGQLambda<Real, Trace>::set_h(std::span<const double> in) {
 template <typename Real, typename Trace>
 void GreedyGQLambda<Real, Trace>::visit_state(StateVisitor& v) {
   ControlLearner<Real>::visit_state(v);
-  v.visit("e", e_);
+  e_.visit_state(v, "e");
   v.visit("h", h_.data());
 }
 

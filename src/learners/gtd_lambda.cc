@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -68,7 +68,7 @@ void GTDLambda<Real, Trace>::set_h(std::span<const double> in) {
 template <typename Real, typename Trace>
 void GTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("h", h_.data());
 }
 

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -78,8 +78,8 @@ void HTDLambda<Real, Trace>::set_h(std::span<const double> in) {
 template <typename Real, typename Trace>
 void HTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
-  v.visit("z_b", z_b_);
+  z_.visit_state(v, "z");
+  z_b_.visit_state(v, "z_b");
   v.visit("h", h_.data());
 }
 

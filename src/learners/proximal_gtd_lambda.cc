@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -116,7 +116,7 @@ void ProximalGTDLambda<Real, Trace>::set_h(std::span<const double> in) {
 template <typename Real, typename Trace>
 void ProximalGTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("h", h_.data());
 }
 

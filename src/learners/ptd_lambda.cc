@@ -6,7 +6,7 @@
 #include <cmath>
 #include <type_traits>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -184,7 +184,7 @@ void PTDLambda<Real, Trace>::set_h(std::span<const double> in) {
 template <typename Real, typename Trace>
 void PTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("h_tilde", h_tilde_.data());
   v.visit("h_scale", s_);
   v.visit("h_support", support_);

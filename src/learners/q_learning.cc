@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -26,7 +26,7 @@ void QLearning<Real>::do_update(const ActionTransition& t, double cumulant, doub
   double q_star_tp1 = 0.0;
   if (!t.phi_tp1.empty()) {
     kernels::action_values(w, t.phi_tp1, this->q_tp1_.data());
-    q_star_tp1 = this->q_tp1_[kernels::argmax(this->q_tp1_)];
+    q_star_tp1 = this->q_tp1_[argmax(this->q_tp1_)];
   }
   const double delta_t = cumulant + (1.0 - t.gamma_tp1) * terminal + t.gamma_tp1 * q_star_tp1 - q_t;
 

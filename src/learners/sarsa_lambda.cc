@@ -2,7 +2,7 @@
 
 #include <cassert>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/control_kernels.h"
 
 namespace horde {
@@ -44,7 +44,7 @@ double SarsaLambda<Real, Trace>::max_abs_touched(const ActionTransition& t) cons
 template <typename Real, typename Trace>
 void SarsaLambda<Real, Trace>::visit_state(StateVisitor& v) {
   ControlLearner<Real>::visit_state(v);
-  v.visit("e", e_);
+  e_.visit_state(v, "e");
 }
 
 HORDE_INSTANTIATE_CONTROL_LEARNER(SarsaLambda);

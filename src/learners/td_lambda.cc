@@ -1,6 +1,6 @@
 #include "horde/learners/td_lambda.h"
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -41,7 +41,7 @@ double TDLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
 template <typename Real, typename Trace>
 void TDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(TDLambda);

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 #include "learners/kernels_extra.h"
 
@@ -147,7 +147,7 @@ void TDRC<Real, Trace>::set_h(std::span<const double> in) {
 template <typename Real, typename Trace>
 void TDRC<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("h_tilde", h_tilde_.data());
   v.visit("h_scale", h_scale_);
   v.visit("h_epoch", std::span<std::uint32_t>(epoch_.data(), epoch_.size()));

@@ -1,6 +1,6 @@
 #include "horde/learners/tree_backup_lambda.h"
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -44,7 +44,7 @@ double TreeBackupLambda<Real, Trace>::max_abs_touched(const Transition& t) const
 template <typename Real, typename Trace>
 void TreeBackupLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("pi_tm1", pi_tm1_);
 }
 

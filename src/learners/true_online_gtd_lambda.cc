@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -116,9 +116,9 @@ void TrueOnlineGTDLambda<Real, Trace>::set_h(std::span<const double> in) {
 template <typename Real, typename Trace>
 void TrueOnlineGTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("e_hat", e_hat_);
-  v.visit("e_grad", e_grad_);
-  v.visit("e_hat_h", e_hat_h_);
+  e_hat_.visit_state(v, "e_hat");
+  e_grad_.visit_state(v, "e_grad");
+  e_hat_h_.visit_state(v, "e_hat_h");
   v.visit("e_is_zero", e_is_zero_);
   v.visit("rho_tm1", rho_tm1_);
   v.visit("h", h_.data());

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -75,7 +75,7 @@ double TrueOnlineTDLambda<Real, Trace>::max_abs_touched(const Transition& t) con
 template <typename Real, typename Trace>
 void TrueOnlineTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("e_hat", e_hat_);
+  e_hat_.visit_state(v, "e_hat");
   v.visit("e_is_zero", e_is_zero_);
   v.visit("v_old", std::span<double>(v_old_));
 }

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "learners/kernels.h"
 
 namespace horde {
@@ -47,7 +47,7 @@ double VTraceLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
 template <typename Real, typename Trace>
 void VTraceLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
-  v.visit("z", z_);
+  z_.visit_state(v, "z");
   v.visit("rho_tm1", rho_tm1_);
 }
 

@@ -5,7 +5,7 @@
 //   h = horde.Horde("examples/hordes/nexting.toml")
 //   h.step({"ir0": 0.3, ...}, action="forward", behaviour_probability=0.2)
 //   v = h.predictions()      # every demon, one numpy array
-#include "horde/horde/horde.h"
+#include "horde/engine/horde.h"
 
 #include <fmt/format.h>
 #include <pybind11/stl.h>
@@ -21,7 +21,7 @@
 #include "horde/questions/horde_file.h"
 #include "python/bindings.h"
 #include "questions/loader.h"
-#include "util/embedded.h"
+#include "horde/run/shipped.h"
 
 namespace horde::python {
 namespace {
@@ -363,10 +363,10 @@ HordeSpec load_path(const std::string& path) {
 }
 
 HordeSpec load_builtin(const std::string& name) {
-  const std::optional<std::string_view> text = embedded_file(name);
+  const std::optional<std::string_view> text = shipped_file(name);
   if (!text || !name.ends_with(".toml")) {
     std::vector<std::string> names;
-    for (std::string_view n : embedded_file_names())
+    for (std::string_view n : shipped_file_names())
       if (n.ends_with(".toml")) names.emplace_back(n);
     raise(PyExc_KeyError, fmt::format("no built-in horde file \"{}\"; they are: {}", name,
                                       questions_internal::name_list(names, 100)));
@@ -452,7 +452,7 @@ void add_horde(py::module_& m) {
       "builtin_hordes",
       [] {
         py::list out;
-        for (std::string_view n : embedded_file_names())
+        for (std::string_view n : shipped_file_names())
           if (n.ends_with(".toml")) out.append(std::string(n));
         return out;
       },

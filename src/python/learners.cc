@@ -16,9 +16,9 @@
 #include <utility>
 #include <vector>
 
-#include "horde/horde/checkpoint.h"
+#include "horde/state/checkpoint.h"
 #include "horde/learners/control_registry.h"
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 #include "horde/learners/registry.h"
 #include "python/bindings.h"
 #include "questions/loader.h"

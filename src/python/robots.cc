@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "horde/compiled_expression.h"
+#include "horde/questions/compiled_expression.h"
 #include "horde/robots/robot.h"
 #include "python/bindings.h"
 #include "questions/loader.h"

@@ -1,4 +1,5 @@
-// The Lego Mindstorms light seeker of seed 004 (section 4): a two-motor RCX
+// The Lego Mindstorms light seeker of "Reinforcement Learning in a Noisy
+// Environment: Light-seeking Robot" (section 4): a two-motor RCX
 // robot with one forward light sensor, read in three directions after every
 // action, two touch sensors, five 450 ms actions, a floor-level lamp, the
 // goal at a reading of 80, and the experimenter's "manual reset" done by the
@@ -109,7 +110,7 @@ RobotInfo lego_info() {
   info.name = "lego";
   info.description =
       "Lego Mindstorms light seeker: one light sensor read in three directions, two touch "
-      "sensors, five 450 ms actions, a floor-level lamp (seed 004)";
+      "sensors, five 450 ms actions, a floor-level lamp (the Lego light-seeker paper)";
   const std::string light = "reading 0-100";
   const std::string sd = "noise sd 1 + 0.05 x level (2.1 at 22.5, 4.0 at 60), whole readings";
   info.sensors = {

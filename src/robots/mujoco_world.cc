@@ -7,7 +7,7 @@
 #include <cstring>
 #include <mutex>
 
-#include "util/embedded.h"
+#include "robots/models.h"
 
 namespace horde {
 namespace {
@@ -32,7 +32,7 @@ void install_handlers() {
 
 Result<std::unique_ptr<MujocoWorld>> MujocoWorld::load(std::string_view file) {
   install_handlers();
-  std::optional<std::string_view> xml = embedded_file(file);
+  std::optional<std::string_view> xml = model_file(file);
   if (!xml) return Status::NotFound(fmt::format("no embedded robot model \"{}\"", file));
   // mjVFS is about 2 MB of fixed arrays: on the heap, not the stack.
   auto vfs = std::make_unique<mjVFS>();

@@ -1,7 +1,12 @@
 #include "horde/traces/dense_trace.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cassert>
+#include <string>
+
+#include "horde/state/state_visitor.h"
 
 namespace horde {
 
@@ -46,6 +51,20 @@ std::size_t DenseTrace::size() const {
   if (zero_) return 0;
   return static_cast<std::size_t>(
       std::count_if(z_.begin(), z_.end(), [](double v) { return v != 0.0; }));
+}
+
+void DenseTrace::visit_state(StateVisitor& v, std::string_view name) {
+  const std::string section = std::string(name) + "/dense";
+  std::vector<double> values;
+  if (!v.loading()) values.assign(z_.begin(), z_.end());
+  v.visit(section, values);
+  if (!v.loading() || !v.ok()) return;
+  if (values.size() != z_.size()) {
+    v.fail(section, fmt::format("{} values, but the trace has {} features", values.size(),
+                                z_.size()));
+    return;
+  }
+  assign(values);
 }
 
 }  // namespace horde

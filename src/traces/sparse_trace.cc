@@ -1,8 +1,13 @@
 #include "horde/traces/sparse_trace.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <string>
+
+#include "horde/state/state_visitor.h"
 
 namespace horde {
 
@@ -84,6 +89,53 @@ void SparseTrace::assign(std::span<const Entry> entries) {
     slot_[e.index] = static_cast<std::int32_t>(entries_.size());
     entries_.push_back(e);
   }
+}
+
+void SparseTrace::visit_state(StateVisitor& v, std::string_view name) {
+  const std::string base(name);
+  std::vector<std::uint32_t> index;
+  std::vector<double> value;
+  if (!v.loading()) {
+    index.reserve(entries_.size());
+    value.reserve(entries_.size());
+    for (const Entry& e : entries_) {
+      index.push_back(e.index);
+      value.push_back(e.value);
+    }
+  }
+  std::uint64_t evicted = evicted_;
+  v.visit(base + "/index", index);
+  v.visit(base + "/value", value);
+  v.visit(base + "/evicted", evicted);
+  if (!v.loading() || !v.ok()) return;
+  const std::string index_name = base + "/index";
+  if (value.size() != index.size()) {
+    v.fail(base + "/value", fmt::format("{} values for {} trace entries", value.size(),
+                                        index.size()));
+    return;
+  }
+  if (index.size() > options_.max_entries) {
+    v.fail(index_name, fmt::format("{} trace entries, but the trace keeps at most {}",
+                                   index.size(), options_.max_entries));
+    return;
+  }
+  for (std::size_t j = 0; j < index.size(); ++j) {
+    if (index[j] >= n_features()) {
+      v.fail(index_name, fmt::format("entry {} has index {}, but the trace has {} features", j,
+                                     index[j], n_features()));
+      return;
+    }
+  }
+  std::vector<std::uint32_t> sorted(index);
+  std::sort(sorted.begin(), sorted.end());
+  if (auto dup = std::adjacent_find(sorted.begin(), sorted.end()); dup != sorted.end()) {
+    v.fail(index_name, fmt::format("index {} appears more than once", *dup));
+    return;
+  }
+  std::vector<Entry> entries(index.size());
+  for (std::size_t j = 0; j < index.size(); ++j) entries[j] = {index[j], value[j]};
+  assign(entries);
+  evicted_ = evicted;
 }
 
 }  // namespace horde

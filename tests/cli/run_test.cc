@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "horde/features/feature_set.h"
-#include "horde/horde/horde.h"
+#include "horde/engine/horde.h"
 #include "horde/questions/horde_file.h"
 #include "horde/streams/sensorimotor_log.h"
 #include "support/test_util.h"

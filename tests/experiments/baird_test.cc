@@ -1,12 +1,17 @@
 // Baird's counterexample: off-policy TD(0) diverges; GTD/TDC and GTD2 stay
-// bounded (ALGORITHMS.md, "Test problems with known answers").
+// bounded (docs/learners.md, "Test problems with known answers").
 #include "horde/experiments/baird.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
+#include <vector>
 
+#include "horde/engine/horde.h"
 #include "horde/learners/registry.h"
+#include "horde/questions/horde_file.h"
 
 namespace horde {
 namespace {
@@ -69,7 +74,7 @@ TEST(BairdCounterexample, OffPolicyTDDiverges) {
     if (!std::isfinite(m) || m > 1e12) diverged_at = t + 1;
   }
   ASSERT_GT(diverged_at, 0) << "TD(0) should pass |w| = 1e12 on Baird's counterexample";
-  // ALGORITHMS.md: "after about 10,000 steps".
+  // docs/learners.md: "after about 10,000 steps".
   EXPECT_GT(diverged_at, 3000);
   EXPECT_LT(diverged_at, 25000);
 }
@@ -77,7 +82,7 @@ TEST(BairdCounterexample, OffPolicyTDDiverges) {
 // GTD/TDC and GTD2 stay bounded while TD diverges. With sampled updates
 // (alpha 0.005, alpha_h 0.05, as in Sutton & Barto's figure 11.6) the RMS
 // value error of TDC first rises a little above its start of 5.32 — measured
-// at most 6.6 over seeds 1-3 — before falling; ALGORITHMS.md's "stays below
+// at most 6.6 over seeds 1-3 — before falling; docs/learners.md's "stays below
 // its starting value" holds for the expected update. So: it never exceeds
 // 1.5 times the start, and it ends below the start.
 class BairdCounterexampleBounded : public ::testing::TestWithParam<const char*> {};
@@ -104,6 +109,94 @@ TEST_P(BairdCounterexampleBounded, StaysBelowStartingError) {
 }
 
 INSTANTIATE_TEST_SUITE_P(GradientTD, BairdCounterexampleBounded, ::testing::Values("gtd", "gtd2"));
+
+// Baird's counterexample as a horde: off-policy TD(0) diverges and is frozen,
+// while GTD(0) beside it, on the same stream, keeps learning.
+TEST(BairdHorde, DivergingDemonIsFrozenWhileTheOthersLearn) {
+  // The features are the sensors f0..f7 themselves (a "signals" component);
+  // the cumulant 1 excites the unstable mode of off-policy TD's expected
+  // update, while GTD converges to its fixed point.
+  std::string text = R"(
+[actions]
+names = ["dashed", "solid"]
+[engine]
+divergence_threshold = 1e4
+)";
+  for (int i = 0; i < 8; ++i) text += "[[signal]]\nname = \"f" + std::to_string(i) + "\"\n";
+  text += R"(
+[[feature_set]]
+name = "baird"
+  [[feature_set.component]]
+  type = "signals"
+  signals = ["f0", "f1", "f2", "f3", "f4", "f5", "f6", "f7"]
+[[policy]]
+name = "solid"
+action = "solid"
+[[policy]]
+name = "behaviour"
+probabilities = { dashed = 0.857142857142857142, solid = 0.142857142857142857 }
+[behaviour]
+policy = "behaviour"
+[[demon]]
+name = "td"
+policy = "solid"
+features = "baird"
+cumulant = 1
+gamma = 0.99
+learner = { algorithm = "td", alpha = 0.01 }
+[[demon]]
+name = "td_same_unit"
+policy = "solid"
+features = "baird"
+cumulant = 0
+gamma = 0.99
+learner = { algorithm = "td", alpha = 0.01 }
+[[demon]]
+name = "gtd"
+policy = "solid"
+features = "baird"
+cumulant = 1
+gamma = 0.99
+learner = { algorithm = "gtd", alpha = 0.005, alpha_h = 0.05 }
+)";
+  auto spec = parse_horde_file(text, "baird.toml");
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  auto made = Horde::create(spec.value());
+  ASSERT_TRUE(made.ok()) << made.status().message();
+  Horde* h = made.value().get();
+  ASSERT_EQ(h->units().size(), 2u);  // td and td_same_unit share a trace
+  BairdCounterexample baird(3);
+  std::vector<double> obs(8);
+  auto observe = [&](int state) {
+    const SparseView x = baird.features(state);
+    std::fill(obs.begin(), obs.end(), 0.0);
+    for (std::size_t j = 0; j < x.size(); ++j) obs[x.indices[j]] = x.value(j);
+    h->observe(obs);
+  };
+  BairdCounterexample::Step st = baird.step();
+  observe(st.s);
+  std::vector<double> gtd_at_freeze;
+  for (int t = 0; t < 20000; ++t) {
+    h->act(st.solid ? 1 : 0, st.mu);
+    observe(st.sp);
+    if (h->frozen(0) && gtd_at_freeze.empty()) gtd_at_freeze = h->weights(2);
+    st = baird.step();
+  }
+  ASSERT_TRUE(h->frozen(0)) << "off-policy TD did not diverge";
+  EXPECT_GT(h->frozen_at(0), 10u);
+  EXPECT_TRUE(std::isnan(h->values()[0]));
+  EXPECT_EQ(h->counters().frozen, 1u);
+  // Its unit-mate (cumulant 0, weights 0: delta is always 0) is untouched,
+  // and GTD kept learning after the freeze, to a bounded answer.
+  EXPECT_FALSE(h->frozen(1));
+  EXPECT_FALSE(h->frozen(2));
+  for (double w : h->weights(1)) EXPECT_EQ(w, 0.0);
+  ASSERT_FALSE(gtd_at_freeze.empty());
+  EXPECT_NE(h->weights(2), gtd_at_freeze);
+  for (double w : h->weights(2)) EXPECT_LT(std::fabs(w), 1e3);
+  EXPECT_TRUE(std::isfinite(h->values()[2]));
+  EXPECT_GT(h->values()[2], 0.0);  // on its way to the true 1 / (1 - 0.99) = 100
+}
 
 }  // namespace
 }  // namespace horde

@@ -1,5 +1,5 @@
 // The Collision chain: TD, GTD and ETD reach a small RMS value error against
-// the true values 0.9^(7 - s) (ALGORITHMS.md).
+// the true values 0.9^(7 - s) (docs/learners.md).
 #include "horde/experiments/collision_chain.h"
 
 #include <gtest/gtest.h>

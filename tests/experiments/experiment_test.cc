@@ -11,7 +11,7 @@
 namespace horde {
 namespace {
 
-TEST(Experiments, ListsTheEightExperimentsOfIssueFiveInThePapersOrder) {
+TEST(Experiments, ListsTheEightExperimentsInThePapersOrder) {
   std::vector<std::string> names;
   for (const ExperimentInfo& e : all_experiments()) {
     names.emplace_back(e.name);

@@ -15,13 +15,12 @@
 
 #include "experiments/experiments.h"
 #include "horde/features/feature_set.h"
-#include "horde/horde/horde.h"
+#include "horde/engine/horde.h"
 #include "horde/questions/horde_file.h"
 #include "horde/robots/robot.h"
 
 namespace horde::experiments {
-// Defined in src/experiments/horde_spinning_control.cc (no header of ours:
-// experiments.h belongs to the lead).
+// Defined in src/experiments/horde_spinning_control.cc.
 void stacked_action_values(const FeatureSet& set, const std::vector<bool>& shared, SparseView x,
                            std::span<const double> w, std::span<double> q);
 std::size_t greedy_action(std::span<const double> q);

@@ -1,4 +1,4 @@
-// lego-light-seeker (seed 004): Table 1's hand-coded action, Table 2's
+// lego-light-seeker (the Lego light-seeker paper): Table 1's hand-coded action, Table 2's
 // "average 3 best", one Widrow-Hoff (Q-learning) step of the agent built
 // from the shipped horde file against a hand computation, and the quick
 // experiment's finding (a learning agent reaches the goal, and its best

@@ -78,7 +78,7 @@ TEST(ThesisCollision, ReturnIsGammaToTheStepsBeforeTheFirstBump) {
 TEST(ThesisCollision, AbtdPsiComesFromThePoliciesProbabilities) {
   // pi = forward always, b = forward 0.9 / left 0.1: max(pi, b) is 1 for
   // forward and 0.1 for left, so psi0 = 1 / 1 and psi_max = 1 / 0.1
-  // (ALGORITHMS.md, after Mahmood et al. 2017).
+  // (docs/learners.md, after Mahmood et al. 2017).
   const std::vector<double> pi = {1.0, 0.0}, b = {0.9, 0.1};
   const auto [psi0, psi_max] = col::abtd_psi(pi, b);
   EXPECT_DOUBLE_EQ(psi0, 1.0);

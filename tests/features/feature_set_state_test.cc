@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "horde/features/tiles3.h"
-#include "horde/horde/checkpoint.h"
-#include "horde/learners/learner_state.h"
+#include "horde/state/checkpoint.h"
+#include "horde/state/state_visitor.h"
 
 namespace horde {
 namespace {

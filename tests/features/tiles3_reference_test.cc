@@ -1,4 +1,4 @@
-// Reproduces every case of ../shared/reference/tiles3_reference.json, the
+// Reproduces every case of tests/data/tiles3_reference.json, the
 // outputs of Sutton's tiles3.py v3.0.
 //
 // The raw-coordinate cases (tiles(None, ...) and tileswrap(None, ...)) are read
@@ -24,7 +24,7 @@ namespace {
 using nlohmann::json;
 
 json LoadReference() {
-  std::ifstream in(horde::testing::SharedPath("reference/tiles3_reference.json"));
+  std::ifstream in(horde::testing::TestDataPath("tiles3_reference.json"));
   EXPECT_TRUE(in.good()) << "cannot open the tiles3 reference";
   return json::parse(in);
 }

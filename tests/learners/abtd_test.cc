@@ -1,5 +1,5 @@
 // ABTD(zeta): steps computed by hand from thesis eq. 5.8 with nu_t and psi
-// as ALGORITHMS.md gives them (abtd.h), psi at the ends of zeta's range,
+// as docs/learners.md gives them (abtd.h), psi at the ends of zeta's range,
 // the on-policy reduction to TD(1), and groups of demons.
 #include "horde/learners/abtd.h"
 

@@ -68,7 +68,7 @@ RunResult RunLearner(const LearnerInfo& info, const FiniteMDP& m, double lambda,
   spec.params.alpha_h = 0.008;
   spec.params.beta = m.gamma;  // ETD(lambda, beta = gamma) = ETD(lambda) here
   spec.params.zeta = 0.0;      // ABTD(0) is one-step
-  // ABTD's task constants (ALGORITHMS.md): psi0 = 1 / max max(pi, mu), psi_max = 1 / min.
+  // ABTD's task constants (docs/learners.md): psi0 = 1 / max max(pi, mu), psi_max = 1 / min.
   const Eigen::MatrixXd mx = m.pi.cwiseMax(m.b);
   spec.params.psi0 = 1.0 / mx.maxCoeff();
   spec.params.psi_max = 1.0 / mx.minCoeff();

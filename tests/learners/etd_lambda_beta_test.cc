@@ -134,7 +134,7 @@ TYPED_TEST(ETDLambdaBetaTest, FiveStepsByHand) {
   ExpectW(l, w5, tol, 5);
 }
 
-// beta = 0 and I = 1: F = M = 1, so ETD(lambda, 0) is TD(lambda) (ALGORITHMS.md).
+// beta = 0 and I = 1: F = M = 1, so ETD(lambda, 0) is TD(lambda) (docs/learners.md).
 TEST(ETDLambdaBetaProperties, ZeroBetaEqualsTD) {
   LearnerParams p;
   p.alpha = 0.02;
@@ -152,7 +152,7 @@ TEST(ETDLambdaBetaProperties, ZeroBetaEqualsTD) {
 }
 
 // With a constant gamma, beta = gamma makes ETD(lambda, beta) ETD(lambda)
-// (ALGORITHMS.md); with random interest, so that F matters.
+// (docs/learners.md); with random interest, so that F matters.
 TEST(ETDLambdaBetaProperties, BetaEqualToConstantGammaEqualsETD) {
   LearnerParams p;
   p.alpha = 0.01;

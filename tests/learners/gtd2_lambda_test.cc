@@ -120,7 +120,7 @@ TEST(GTD2LambdaProperties, ZeroSecondStepSizeLeavesWFixed) {
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(l.w()(i, 0), 0.1 * static_cast<double>(i) - 0.2);
 }
 
-// The GTD family's reduction (ALGORITHMS.md): GTD(lambda) with alpha_h = 0
+// The GTD family's reduction (docs/learners.md): GTD(lambda) with alpha_h = 0
 // keeps h = 0, so its correction vanishes and it is TD(lambda) exactly.
 TEST(GTD2LambdaProperties, GTDWithZeroSecondStepSizeEqualsTD) {
   LearnerParams p;

@@ -124,7 +124,7 @@ TYPED_TEST(HTDLambdaTest, FourStepsByHand) {
 }
 
 // On-policy (rho = 1 everywhere) z = z_b, the corrections vanish and HTD(lambda)
-// is TD(lambda) exactly (ALGORITHMS.md).
+// is TD(lambda) exactly (docs/learners.md).
 TEST(HTDLambdaProperties, OnPolicyEqualsTD) {
   LearnerParams p;
   p.alpha = 0.05;

@@ -6,7 +6,7 @@
 // so a learner that forgot to visit a piece would fail. The loader's errors
 // (missing sections, wrong sizes and types, bad trace entries) name the
 // section.
-#include "horde/learners/learner_state.h"
+#include "horde/state/state_visitor.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "horde/horde/checkpoint.h"
+#include "horde/state/checkpoint.h"
 #include "horde/learners/control_registry.h"
 #include "horde/learners/registry.h"
 #include "horde/traces/dense_trace.h"
@@ -86,7 +86,9 @@ template <typename T>
 
 // Forwards to another visitor, except the visits of one name, which it
 // leaves out (so that the object keeps its fresh value there); records every
-// name it sees.
+// name it sees. A trace visits itself as NAME/index, NAME/value,
+// NAME/evicted (or NAME/dense): it is one piece of state, NAME, seen once and
+// left out whole.
 class SkipVisitor final : public StateVisitor {
  public:
   SkipVisitor(StateVisitor& inner, std::string skip) : inner_(&inner), skip_(std::move(skip)) {}
@@ -101,8 +103,6 @@ class SkipVisitor final : public StateVisitor {
   void visit(std::string_view n, std::vector<double>& v) override { Forward(n, v); }
   void visit(std::string_view n, std::vector<std::int64_t>& v) override { Forward(n, v); }
   void visit(std::string_view n, std::vector<std::uint32_t>& v) override { Forward(n, v); }
-  void visit(std::string_view n, SparseTrace& v) override { Forward(n, v); }
-  void visit(std::string_view n, DenseTrace& v) override { Forward(n, v); }
   bool loading() const override { return inner_->loading(); }
   bool ok() const override { return inner_->ok(); }
   void fail(std::string_view n, std::string_view problem) override { inner_->fail(n, problem); }
@@ -112,8 +112,9 @@ class SkipVisitor final : public StateVisitor {
  private:
   template <typename T>
   void Forward(std::string_view n, T&& v) {
-    seen.emplace_back(n);
-    if (n != skip_) inner_->visit(n, std::forward<T>(v));
+    const std::string_view piece = n.substr(0, n.find('/'));
+    if (seen.empty() || seen.back() != piece) seen.emplace_back(piece);
+    if (piece != skip_) inner_->visit(n, std::forward<T>(v));
   }
   StateVisitor* inner_;
   std::string skip_;
@@ -659,13 +660,13 @@ TEST(LearnerStateLoaderTest, SparseTraceKeepsItsOrderAndEvictions) {
   ASSERT_EQ(z.evicted(), 1u);
   CheckpointWriter writer;
   StateSaver saver("", &writer);
-  saver.visit("z", z);
+  z.visit_state(saver, "z");
   ASSERT_TRUE(writer.write_atomically(TempPath("order")).ok());
   Result<Checkpoint> c = Checkpoint::read(TempPath("order"));
   ASSERT_TRUE(c.ok());
   SparseTrace y(kFeatures, o);
   StateLoader loader("", c.value());
-  loader.visit("z", y);
+  y.visit_state(loader, "z");
   ASSERT_TRUE(loader.status().ok()) << loader.status().message();
   ASSERT_EQ(y.size(), z.size());
   for (std::size_t j = 0; j < z.size(); ++j) {
@@ -753,8 +754,6 @@ TEST(LearnerStateLoaderTest, FlagsAndPtdSupportAreChecked) {
         }
         inner_->visit(n, copy);
       }
-      void visit(std::string_view n, SparseTrace& v) override { inner_->visit(n, v); }
-      void visit(std::string_view n, DenseTrace& v) override { inner_->visit(n, v); }
       bool loading() const override { return false; }
       bool ok() const override { return true; }
       void fail(std::string_view, std::string_view) override {}

@@ -186,8 +186,8 @@ void RunAgainstDense(const testing::TrajectoryOptions& o, unsigned seed, int ste
 }
 
 // Signed features can cancel an entry of z_t to exactly zero while h_t is
-// not zero there; h_{t+1} = gamma lambda rho_t h_t must keep it (independent
-// review, 2026-12-12: a log where x_t(0) = -0.5 cancels z_{t-1}(0) = 1).
+// not zero there; h_{t+1} = gamma lambda rho_t h_t must keep it (a log where
+// x_t(0) = -0.5 cancels z_{t-1}(0) = 1).
 TEST(PTDLambdaProperties, TraceEntryCancellingToZeroKeepsH) {
   const SparseVector a = Real({{0, 1.0}}), b = Real({{1, 1.0}}),
                      c = Real({{0, -0.5}, {1, 1.0}});
@@ -286,7 +286,7 @@ TEST(PTDLambdaProperties, HLivesOnTheTraceSupport) {
 }
 
 // On-policy (rho = 1 everywhere) the h term vanishes and PTD(lambda) is
-// TD(lambda) exactly (ALGORITHMS.md).
+// TD(lambda) exactly (docs/learners.md).
 TEST(PTDLambdaProperties, OnPolicyEqualsTD) {
   LearnerParams p;
   p.alpha = 0.05;

@@ -9,7 +9,7 @@
 namespace horde {
 namespace {
 
-TEST(Registry, EveryLearnerOfTheIssueIsThere) {
+TEST(Registry, EveryLearnerOfThePapersIsThere) {
   for (const char* name : {"td", "gtd", "gtd2", "htd", "pgtd", "pgtd2", "etd", "etdb", "abtd",
                            "ptd", "tb", "vtrace", "totd", "togtd", "tdrc", "gq", "greedy-gq", "q",
                            "watkins-q", "greedy-abq", "sarsa", "expected-sarsa"}) {

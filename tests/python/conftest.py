@@ -1,5 +1,5 @@
 """What the Python tests share: where the repository, the `horde` binary and
-the shared reference files are, and a helper to run the binary.
+the reference data (tests/data/) are, and a fixture that runs the binary.
 
 ctest sets PYTHONPATH to the build's python/ folder and HORDE_BINARY to the
 built `horde`; run by hand:
@@ -23,10 +23,9 @@ def horde_binary():
     return path if path.exists() else None
 
 
-def shared_path(relative):
-    """A file under ../shared (HORDE_SHARED_DIR overrides), as the C++ tests find it."""
-    base = pathlib.Path(os.environ.get("HORDE_SHARED_DIR", REPO.parent / "shared"))
-    return base / relative
+def reference_data_path(relative):
+    """A file of tests/data/ (its README.md says where each came from)."""
+    return REPO / "tests" / "data" / relative
 
 
 @pytest.fixture

@@ -237,8 +237,8 @@ def test_a_failed_observation_names_assignment_keeps_the_previous_names():
 
 
 def test_a_failed_observation_names_assignment_does_not_crash():
-    """The reviewer's repro: a half-set mapping let an empty array through to
-    an out-of-bounds read (a segfault)."""
+    """A half-set mapping once let an empty array through to an
+    out-of-bounds read (a segfault)."""
     p = run_python("""
 import numpy as np, horde
 h = horde.Horde(builtin="nexting.toml")

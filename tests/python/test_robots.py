@@ -154,7 +154,7 @@ def test_the_reward_callable_may_use_its_env():
 
 
 def test_an_env_refuses_a_second_thread():
-    """Three threads stepping one Env (the reviewer's segfault) and one reading
+    """Three threads stepping one Env (once a segfault) and one reading
     it: each call that meets another thread's reset() or step() raises
     RuntimeError."""
     p = run_python(f"""

@@ -1,30 +1,22 @@
 """Tile coding from Python: every case of the tiles3.py reference
-(../shared/reference/tiles3_reference.json), integer sizes hashed as CPython
+(tests/data/tiles3_reference.json), integer sizes hashed as CPython
 hashes tuples, the hashed coder and horde.TileCoder."""
 import json
-import os
-import pathlib
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 import horde
-from conftest import shared_path
+from conftest import reference_data_path
 
-HERE = pathlib.Path(__file__).resolve().parent
 
-REFERENCE = shared_path("reference/tiles3_reference.json")
+REFERENCE = reference_data_path("tiles3_reference.json")
 
 
 def reference_cases():
-    if not REFERENCE.exists():
-        # ctest sets HORDE_SHARED_DIR: there a missing reference is a failure,
-        # not a reason to skip the only check against tiles3.py itself.
-        if "HORDE_SHARED_DIR" in os.environ:
-            pytest.fail(f"no tiles3 reference at {REFERENCE} (HORDE_SHARED_DIR is set)")
-        pytest.skip(f"no tiles3 reference at {REFERENCE}")
+    # The reference is part of the repository: a missing file is a failure,
+    # never a reason to skip the only check against tiles3.py itself.
+    assert REFERENCE.exists(), f"no tiles3 reference at {REFERENCE}"
     return {case["name"]: case for case in json.loads(REFERENCE.read_text())["cases"]}
 
 
@@ -136,18 +128,6 @@ def test_bad_arguments():
         horde.tiles(16, 4, ["a"])
     with pytest.raises(ValueError, match="wrapwidths: 2 widths for 1 floats"):
         horde.tileswrap(16, 4, [1.0], [2, 3])
-
-
-def test_a_missing_reference_fails_under_ctest(tmp_path):
-    """With HORDE_SHARED_DIR set (as ctest sets it), a missing reference file
-    fails the reference tests instead of skipping them."""
-    env = dict(os.environ, HORDE_SHARED_DIR=str(tmp_path),
-               PYTHONPATH=os.pathsep.join([str(HERE), os.path.dirname(horde.__file__)]))
-    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                        str(HERE / "test_tiles.py"), "-k", "test_iht_sequences"],
-                       capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
-    assert p.returncode == 1 and "1 failed" in p.stdout, p.stdout[-2000:]
-    assert "HORDE_SHARED_DIR is set" in p.stdout
 
 
 def test_tile_coder_input_fields_are_checked():

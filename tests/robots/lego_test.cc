@@ -1,4 +1,4 @@
-// The Lego light seeker (seed 004): the light sensor reads more facing the
+// The Lego light seeker (the Lego light-seeker paper): the light sensor reads more facing the
 // lamp and closer to it, its noise has Figure 2's two levels, the three
 // readings tell left from right; obstacles fire the touch sensors and a
 // manual reset, so does driving behind the lamp; a forward reading of 80

@@ -1,6 +1,6 @@
 // Small Markov decision processes with known answers, for learner tests:
 // random MDPs whose TD fixed points are computed exactly with Eigen, Baird's
-// counterexample and the Collision chain (ALGORITHMS.md, "Test problems").
+// counterexample and the Collision chain (docs/learners.md, "Test problems").
 #ifndef HORDE_TESTS_SUPPORT_MDP_H_
 #define HORDE_TESTS_SUPPORT_MDP_H_
 

@@ -20,9 +20,8 @@ SparseVector Real(std::initializer_list<std::pair<FeatureIndex, double>> entries
   return v;
 }
 
-std::string SharedPath(const std::string& relative) {
-  if (const char* env = std::getenv("HORDE_SHARED_DIR")) return std::string(env) + "/" + relative;
-  return std::string(HORDE_SHARED_DIR) + "/" + relative;
+std::string TestDataPath(const std::string& relative) {
+  return std::string(HORDE_SOURCE_DIR) + "/tests/data/" + relative;
 }
 
 std::string HordeBinary() {

@@ -16,8 +16,8 @@ SparseVector Binary(std::initializer_list<FeatureIndex> indices);
 // A real-valued sparse vector from (index, value) pairs.
 SparseVector Real(std::initializer_list<std::pair<FeatureIndex, double>> entries);
 
-// The path of a file in ../shared/ (the reference data of the project).
-std::string SharedPath(const std::string& relative);
+// The path of a file in tests/data/ (reference data, tests/data/README.md).
+std::string TestDataPath(const std::string& relative);
 // The path of the horde binary under test.
 std::string HordeBinary();
 

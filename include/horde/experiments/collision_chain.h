@@ -1,4 +1,4 @@
-// The Collision chain (Ghiassian et al.; ALGORITHMS.md): an eight-state
+// The Collision chain (Ghiassian et al.; docs/learners.md, "Test problems"): an eight-state
 // corridor where a robot drives forward towards a wall. Episodes start
 // uniformly in states 0..3. "forward" moves to the next state, and forward
 // from state 7 ends the episode with reward 1 (the collision); "turn" ends

@@ -52,7 +52,7 @@ struct ExperimentInfo {
   Result<ExperimentResult> (*run)(const ExperimentOptions& options);
 };
 
-// Every experiment, in the order of the papers (issue 5's list).
+// Every experiment, in the order of the papers.
 std::span<const ExperimentInfo> all_experiments();
 // The experiment with this name, or nullptr.
 const ExperimentInfo* find_experiment(std::string_view name);

@@ -4,8 +4,8 @@
 // Component c owns the indices [offset(c), offset(c) + component_size(c));
 // size() is their sum and max_active() the sum of the components' most active
 // features, so a caller can preallocate a SparseVector once and compute() into
-// it every step without allocating. The config is plain data (a later issue
-// reads it from the horde file).
+// it every step without allocating. The config is plain data (the horde file's
+// [[features]] tables become one; docs/horde-file.md).
 //
 //   horde::FeatureSetConfig cfg;
 //   cfg.num_inputs = 4;

@@ -10,7 +10,7 @@
 //   h      += alpha_h (delta_t z_t - (x_t - gamma_{t+1} x_{t+1}) (z_b_t.h))
 //
 // The sign before the correction term of w is plus, not the thesis' minus
-// (ALGORITHMS.md: the expected update is E[rho delta x] + (A_pi - A_mu)' h).
+// (docs/learners.md: the expected update is E[rho delta x] + (A_pi - A_mu)' h).
 // With rho = 1 everywhere z = z_b, the correction vanishes and w follows
 // TD(lambda) exactly.
 //

@@ -4,7 +4,7 @@
 // it, and only the current step's update is weighted by rho_t (Precup,
 // Sutton & Singh 2000; the state-value variant of Ghiassian, Patterson,
 // White, Sutton & White 2018, "Online Off-policy Prediction",
-// arXiv:1811.02597; ALGORITHMS.md).
+// arXiv:1811.02597; docs/learners.md).
 //
 //   delta_t = C_{t+1} + (1 - gamma_{t+1}) Z_{t+1} + gamma_{t+1} w.x_{t+1} - w.x_t
 //   z_t     = gamma_t lambda pi_{t-1} z_{t-1} + x_t

@@ -2,7 +2,7 @@
 // sampling ratios are truncated, in the trace at c_bar and in the update at
 // rho_bar (Espeholt et al. 2018, IMPALA, section 4.1, eq. 1; in the
 // online, linear trace form of Ghiassian, Patterson, White, Sutton & White
-// 2018, "Online Off-policy Prediction", arXiv:1811.02597; ALGORITHMS.md).
+// 2018, "Online Off-policy Prediction", arXiv:1811.02597; docs/learners.md).
 //
 //   delta_t = C_{t+1} + (1 - gamma_{t+1}) Z_{t+1} + gamma_{t+1} w.x_{t+1} - w.x_t
 //   z_t     = gamma_t lambda min(rho_{t-1}, c_bar) z_{t-1} + x_t

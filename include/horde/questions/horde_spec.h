@@ -22,7 +22,6 @@
 #include <vector>
 
 #include "horde/features/feature_set.h"
-#include "horde/horde/online_return.h"
 #include "horde/learners/registry.h"
 #include "horde/util/status.h"
 
@@ -150,6 +149,14 @@ struct PolicySpec {
   double epsilon = 0.0;
   double temperature = 1.0;
   SourceLocation where = {};
+};
+
+// How the online check of an off-policy demon holds its returns against its
+// predictions (docs/online-returns.md).
+enum class OffPolicyReturn {
+  kOnPolicy,           // rho is ignored: the behaviour is the target
+  kMatchedOnly,        // only returns along which every rho > 0 count
+  kImportanceSampled,  // every return counts, times min(prod rho, weight_cap)
 };
 
 // One demon: a question (target policy, continuation, cumulant, terminal

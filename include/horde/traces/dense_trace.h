@@ -7,12 +7,15 @@
 #define HORDE_TRACES_DENSE_TRACE_H_
 
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "horde/features/sparse_vector.h"
 #include "horde/traces/trace_options.h"
 
 namespace horde {
+
+class StateVisitor;
 
 class DenseTrace {
  public:
@@ -41,6 +44,10 @@ class DenseTrace {
   // knows it to be zero again when every value is. REQUIRES: values.size() ==
   // n_features().
   void assign(std::span<const double> values);
+
+  // Shows the trace to a checkpoint (state/state_visitor.h) as the section
+  // NAME/dense (float64 [n_features]); a loader refuses another length.
+  void visit_state(StateVisitor& v, std::string_view name);
 
  private:
   TraceOptions options_;

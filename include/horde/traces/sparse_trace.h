@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "horde/features/sparse_vector.h"
@@ -29,6 +30,8 @@
 #include "horde/util/huge_page_allocator.h"
 
 namespace horde {
+
+class StateVisitor;
 
 class SparseTrace {
  public:
@@ -71,6 +74,14 @@ class SparseTrace {
   // Replaces the whole trace with the given entries (for checkpoints and
   // tests). REQUIRES: distinct indices < n_features.
   void assign(std::span<const Entry> entries);
+
+  // Shows the trace to a checkpoint (state/state_visitor.h) as the sections
+  // NAME/index (uint32 [m]) and NAME/value (float64 [m]), the entries in
+  // their stored order (sums over a trace run in that order, so the order is
+  // part of bit-identical resumption), and NAME/evicted. A loader refuses
+  // indices that repeat or are not below n_features, more than max_entries
+  // entries, and index and value arrays of different lengths.
+  void visit_state(StateVisitor& v, std::string_view name);
 
  private:
   void enforce_cap();

@@ -1,4 +1,4 @@
-<!-- The Lego Mindstorms light seeker of seed 004 ("Reinforcement Learning in
+<!-- The Lego Mindstorms light seeker of the paper ("Reinforcement Learning in
      a Noisy Environment: Light-seeking Robot", section 4 and figure 1): an
      RCX brick on two motor-driven wheels with a rear skid, one light sensor
      at the top of the front looking straight ahead, and a front bumper whose

@@ -1,0 +1,556 @@
+// The engine: signals -> feature sets -> units (by dependency stage, over a
+// fixed thread pool) -> values, policies and online returns. See horde.h for
+// the contract and docs/architecture.md for the data path.
+#include "horde/engine/horde.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <tuple>
+
+#include "horde/questions/compiled_expression.h"
+#include "horde/features/action_features.h"
+#include "horde/features/feature_set.h"
+#include "horde/features/state_action_features.h"
+#include "horde/state/checkpoint.h"
+#include "horde/state/state_visitor.h"
+#include "engine/stage_pool.h"
+#include "engine/units.h"
+
+namespace horde {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The key under which demons share a unit (and so a trace): everything the
+// learner update depends on except the cumulant and terminal pseudo-reward.
+std::string group_key(const DemonSpec& d, std::size_t stage) {
+  std::ostringstream k;
+  k.precision(17);
+  const LearnerParams& p = d.learner.params;
+  const TraceOptions& t = d.learner.trace;
+  const LearnerInfo* info = find_learner(d.learner.algorithm);
+  // Constants by value (their text may be rounded), anything else by text.
+  auto expr = [](const Expression& e) {
+    std::ostringstream o;
+    o.precision(17);
+    if (e.kind == Expression::Kind::kConstant) o << "=" << e.value;
+    else o << e.text;
+    return o.str();
+  };
+  k << stage << '|' << d.feature_set << '|' << d.policy << '|' << expr(d.gamma) << '|'
+    << expr(d.lambda) << '|' << (info ? info->name : d.learner.algorithm) << '|' << p.alpha << ','
+    << p.alpha_h << ',' << p.beta << ',' << p.zeta << ',' << p.psi0 << ',' << p.psi_max << ','
+    << p.rho_bar << ',' << p.c_bar << ',' << p.tdrc_beta << ',' << p.epsilon << '|'
+    << static_cast<int>(t.kind) << ',' << t.threshold << ',' << t.max_entries << '|'
+    << static_cast<int>(d.returns) << ',' << d.return_weight_cap;
+  return k.str();
+}
+
+// One feature set of the spec, computed once per step, double-buffered
+// (S_{t-1} and S_t), with the stacked phi(s, a) when action-value demons use
+// it.
+struct FeatureSlot {
+  FeatureSet set;
+  SparseVector x[2];
+  std::vector<StateActionFeatures> phi;  // 2 when action-value demons use the set
+
+  explicit FeatureSlot(FeatureSet s) : set(std::move(s)) {}
+  bool stacked() const { return !phi.empty(); }
+};
+
+}  // namespace
+
+struct Horde::Impl {
+  HordeSpec spec;
+  HordeOptions options;
+  std::size_t n_actions = 0;
+  std::unique_ptr<SignalFrame> signals;  // the signals at S_t
+  std::vector<FeatureSlot> features;
+  int cur = 0;  // which buffer of each slot holds S_t
+  std::vector<double> pi[2];  // (n_policies x n_actions), double-buffered like features
+  std::vector<std::vector<CompiledExpression>> policy_weights;  // kFormula policies
+  std::vector<double> values, predictions;  // (n_demons)
+  std::vector<std::unique_ptr<Unit>> units;
+  std::vector<std::size_t> action_units;      // units of action-value demons
+  std::vector<std::pair<std::size_t, std::size_t>> demon_unit;  // demon -> (unit, k)
+  std::vector<std::vector<std::vector<std::size_t>>> plans;  // [stage][thread] -> units
+  std::unique_ptr<StagePool> pool;
+  StepFrame frame;
+  HordeCounters counters;
+  std::uint64_t has_state = 0, has_action = 0;
+  std::uint64_t action = 0;
+  double b = 1.0;
+  ReturnStats empty_stats;
+
+  Status build();
+  void compute_features();
+  void restack_current() {
+    for (FeatureSlot& s : features)
+      if (s.stacked()) s.phi[static_cast<std::size_t>(cur)].stack(s.x[cur].view());
+  }
+  void compute_policies();
+  void gap();
+  // The counters the units keep, summed into `counters`.
+  void sum_unit_counters() {
+    counters.frozen = counters.nonfinite = counters.clamped = 0;
+    for (const auto& u : units) {
+      counters.frozen += u->n_frozen();
+      counters.nonfinite += u->counters().nonfinite;
+      counters.clamped += u->counters().clamped;
+    }
+  }
+  void refresh_frame();
+  // Visits all learning state; when loading, a malformed x(S_t) is reported
+  // in load_error.
+  void visit(StateVisitor& v, bool loading);
+  Status load_error;
+  std::string layout() const;
+};
+
+Status Horde::Impl::build() {
+  const std::size_t n_demons = spec.demons.size();
+  n_actions = spec.actions.size();
+  values.assign(n_demons, kNaN);
+  predictions.assign(n_demons, kNaN);
+  auto sf = SignalFrame::create(spec, values);
+  if (!sf.ok()) return sf.status();
+  signals = std::move(sf).value();
+
+  // Which feature sets action-value demons use: those are stacked per action.
+  std::vector<bool> stack(spec.feature_sets.size(), false);
+  for (const DemonSpec& d : spec.demons)
+    if (d.values == DemonSpec::Values::kAction) stack[d.feature_set] = true;
+  features.reserve(spec.feature_sets.size());
+  for (std::size_t f = 0; f < spec.feature_sets.size(); ++f) {
+    const FeatureSetSpec& fs = spec.feature_sets[f];
+    auto set = FeatureSet::create(fs.config);
+    if (!set.ok())
+      return Status::InvalidArgument(fs.where.str() + ": feature set \"" + fs.name +
+                                     "\": " + set.status().message());
+    features.emplace_back(std::move(set).value());
+    FeatureSlot& slot = features.back();
+    slot.x[0] = slot.set.make_vector();
+    slot.x[1] = slot.set.make_vector();
+    if (!stack[f]) continue;
+    for (int i = 0; i < 2; ++i) {
+      auto sa = StateActionFeatures::create(slot.set, fs.shared, n_actions);
+      if (!sa.ok())
+        return Status::InvalidArgument(fs.where.str() + ": feature set \"" + fs.name +
+                                       "\": " + sa.status().message());
+      slot.phi.push_back(std::move(sa).value());
+    }
+  }
+
+  // Policies.
+  const std::size_t n_policies = spec.policies.size();
+  pi[0].assign(n_policies * n_actions, 0.0);
+  pi[1].assign(n_policies * n_actions, 0.0);
+  policy_weights.resize(n_policies);
+  std::vector<std::vector<std::size_t>> policies_of_demon(n_demons);
+  for (std::size_t p = 0; p < n_policies; ++p) {
+    const PolicySpec& ps = spec.policies[p];
+    switch (ps.kind) {
+      case PolicySpec::Kind::kFixed:
+        for (int i = 0; i < 2; ++i)
+          std::copy(ps.probabilities.begin(), ps.probabilities.end(),
+                    pi[i].begin() + static_cast<std::ptrdiff_t>(p * n_actions));
+        break;
+      case PolicySpec::Kind::kFormula:
+        for (const Expression& e : ps.weights) {
+          auto c = CompiledExpression::compile(e, spec, signals->values(), values);
+          if (!c.ok()) return c.status();
+          policy_weights[p].push_back(std::move(c).value());
+        }
+        break;
+      default:
+        policies_of_demon[ps.demon].push_back(p);
+        break;
+    }
+  }
+
+  // Stages: one more than the deepest dependency.
+  std::vector<std::size_t> stage(n_demons, 0);
+  std::size_t n_stages = 1;
+  for (std::size_t d : spec.demon_order) {
+    for (std::size_t dep : spec.demons[d].depends_on) stage[d] = std::max(stage[d], stage[dep] + 1);
+    n_stages = std::max(n_stages, stage[d] + 1);
+  }
+
+  // Units: state-value demons grouped by key, in order of first appearance;
+  // each action-value demon alone.
+  std::map<std::string, std::size_t> group_of_key;
+  std::vector<UnitBuild> builds;
+  for (std::size_t d = 0; d < n_demons; ++d) {
+    const DemonSpec& ds = spec.demons[d];
+    if (ds.values == DemonSpec::Values::kState) {
+      const std::string key = group_key(ds, stage[d]);
+      auto it = group_of_key.find(key);
+      if (it != group_of_key.end()) {
+        builds[it->second].demons.push_back(d);
+        continue;
+      }
+      group_of_key.emplace(key, builds.size());
+    }
+    UnitBuild ub;
+    ub.spec = &spec;
+    ub.demons = {d};
+    ub.stage = stage[d];
+    const FeatureSlot& slot = features[ds.feature_set];
+    ub.n_features = ds.values == DemonSpec::Values::kState ? slot.set.size()
+                                                           : slot.phi[0].size();
+    ub.signals = signals->values();
+    ub.demon_values = values;
+    ub.own_policies = policies_of_demon[d];
+    ub.double_precision = spec.engine.double_precision;
+    builds.push_back(std::move(ub));
+  }
+  demon_unit.assign(n_demons, {0, 0});
+  std::vector<std::vector<std::size_t>> units_of_stage(n_stages);
+  std::vector<double> cost;
+  for (std::size_t u = 0; u < builds.size(); ++u) {
+    const std::string learner = spec.demons[builds[u].demons[0]].learner.algorithm;
+    const LearnerInfo* info = find_learner(learner);
+    if (info != nullptr && info->name == "sarsa")
+      return Status::InvalidArgument(
+          spec.demons[builds[u].demons[0]].where.str() + ": demon \"" +
+          spec.demons[builds[u].demons[0]].name +
+          "\": sarsa learns from the next action A_{t+1}, which a horde does not know when it "
+          "learns; use expected-sarsa or greedy-gq");
+    auto unit = make_unit(builds[u]);
+    if (!unit.ok()) return unit.status();
+    for (std::size_t k = 0; k < builds[u].demons.size(); ++k)
+      demon_unit[builds[u].demons[k]] = {u, k};
+    if (spec.demons[builds[u].demons[0]].values == DemonSpec::Values::kAction)
+      action_units.push_back(u);
+    units_of_stage[builds[u].stage].push_back(u);
+    const FeatureSlot& slot = features[spec.demons[builds[u].demons[0]].feature_set];
+    cost.push_back(static_cast<double>(builds[u].demons.size()) *
+                   static_cast<double>(slot.set.max_active() + 16));
+    units.push_back(std::move(unit).value());
+  }
+
+  // The plan: in each stage, units by decreasing cost to the least loaded
+  // thread (a fixed assignment, so the same thread always runs a unit).
+  const std::size_t threads = std::max<std::size_t>(1, options.threads);
+  plans.assign(n_stages, std::vector<std::vector<std::size_t>>(threads));
+  for (std::size_t s = 0; s < n_stages; ++s) {
+    std::vector<std::size_t> order = units_of_stage[s];
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b2) { return cost[a] > cost[b2]; });
+    std::vector<double> load(threads, 0.0);
+    for (std::size_t u : order) {
+      const std::size_t w = static_cast<std::size_t>(
+          std::min_element(load.begin(), load.end()) - load.begin());
+      plans[s][w].push_back(u);
+      load[w] += cost[u];
+    }
+    for (auto& p : plans[s]) std::sort(p.begin(), p.end());
+  }
+  pool = std::make_unique<StagePool>(threads);
+
+  frame.n_actions = n_actions;
+  frame.divergence_threshold = spec.engine.divergence_threshold;
+  frame.x_prev.assign(features.size(), SparseView{});
+  frame.x_cur.assign(features.size(), SparseView{});
+  frame.phi_prev.assign(features.size(), {});
+  frame.phi_cur.assign(features.size(), {});
+  frame.values = values;
+  frame.predictions = predictions;
+  refresh_frame();
+  return Status::Ok();
+}
+
+// Points the frame at the current buffers.
+void Horde::Impl::refresh_frame() {
+  const int prev = 1 - cur;
+  for (std::size_t f = 0; f < features.size(); ++f) {
+    FeatureSlot& s = features[f];
+    frame.x_prev[f] = s.x[prev].view();
+    frame.x_cur[f] = s.x[cur].view();
+    if (s.stacked()) {
+      frame.phi_prev[f] = s.phi[static_cast<std::size_t>(prev)].phis();
+      frame.phi_cur[f] = s.phi[static_cast<std::size_t>(cur)].phis();
+    }
+  }
+  frame.pi_prev = pi[prev];
+  frame.pi_cur = pi[cur];
+}
+
+// Computes every feature set at S_t into the `cur` buffers, and phi(S_t, .)
+// where action-value demons use the set.
+void Horde::Impl::compute_features() {
+  const int last = has_action ? static_cast<int>(action) : kNoAction;
+  for (FeatureSlot& s : features) {
+    SparseVector& x = s.x[cur];
+    s.set.compute(signals->values(), last, &x);
+    if (s.stacked()) s.phi[static_cast<std::size_t>(cur)].stack(x.view());
+  }
+}
+
+// Fixed and formula policies at S_t (demon policies are filled by their
+// demons' units during the stages).
+void Horde::Impl::compute_policies() {
+  std::vector<double>& p_cur = pi[cur];
+  for (std::size_t p = 0; p < spec.policies.size(); ++p) {
+    const PolicySpec& ps = spec.policies[p];
+    double* row = p_cur.data() + p * n_actions;
+    // Fixed policies sit in both buffers since build(); demon policies are
+    // their units' to fill.
+    if (ps.kind != PolicySpec::Kind::kFormula) continue;
+    double sum = 0.0;
+    bool ok = true;
+    for (std::size_t a = 0; a < n_actions; ++a) {
+      const double w = policy_weights[p][a].eval();
+      ok = ok && std::isfinite(w) && w >= 0.0;
+      row[a] = w;
+      sum += w;
+    }
+    // Preferences that are not usable (negative, not finite, all zero) give
+    // the uniform policy rather than a NaN ratio.
+    if (!ok || !(sum > 0.0)) {
+      for (std::size_t a = 0; a < n_actions; ++a) row[a] = 1.0 / static_cast<double>(n_actions);
+    } else {
+      for (std::size_t a = 0; a < n_actions; ++a) row[a] /= sum;
+    }
+  }
+}
+
+void Horde::Impl::gap() {
+  for (auto& u : units) u->gap();
+  has_state = 0;
+  has_action = 0;
+}
+
+std::string Horde::Impl::layout() const {
+  std::ostringstream o;
+  o << "horde-layout 1; signals " << spec.signals.size() << "; actions " << n_actions
+    << "; precision " << (spec.engine.double_precision ? "double" : "float") << "\n";
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    const UnitInfo info = units[u]->info();
+    o << "unit " << u << " " << info.learner << " n=" << info.n_features << " demons";
+    for (std::size_t d : info.demons) o << " " << spec.demons[d].name;
+    o << "\n";
+  }
+  return o.str();
+}
+
+void Horde::Impl::visit(StateVisitor& v, bool loading) {
+  v.visit("engine/observations", counters.observations);
+  v.visit("engine/updates", counters.updates);
+  v.visit("engine/skipped", counters.skipped);
+  v.visit("engine/held", counters.held);
+  v.visit("engine/has_state", has_state);
+  v.visit("engine/has_action", has_action);
+  v.visit("engine/action", action);
+  v.visit("engine/b", b);
+  signals->visit_state(v);
+  v.visit("engine/values", std::span<double>(values));
+  v.visit("engine/predictions", std::span<double>(predictions));
+  v.visit("engine/pi", std::span<double>(pi[cur]));
+  for (std::size_t f = 0; f < features.size(); ++f) {
+    FeatureSlot& s = features[f];
+    const std::string p = "features/" + std::to_string(f) + "/";
+    PrefixedVisitor fv(p, v);
+    s.set.visit_state(fv);
+    // x(S_t): indices and, when real-valued, values.
+    std::vector<std::int64_t> idx;
+    std::vector<double> val;
+    if (!loading) {
+      const SparseView x = s.x[cur].view();
+      idx.assign(x.indices.begin(), x.indices.end());
+      if (!x.binary()) val.assign(x.values.begin(), x.values.end());
+    }
+    v.visit(p + "x_indices", idx);
+    v.visit(p + "x_values", val);
+    if (loading) {
+      SparseVector& x = s.x[cur];
+      x.clear();
+      bool ok = idx.size() <= x.capacity() && (val.empty() || val.size() == idx.size());
+      for (std::size_t j = 0; ok && j < idx.size(); ++j) {
+        if (idx[j] < 0 || static_cast<std::size_t>(idx[j]) >= s.set.size()) {
+          ok = false;
+          break;
+        }
+        const auto i = static_cast<FeatureIndex>(idx[j]);
+        if (val.empty()) x.push_back(i);
+        else x.push_back(i, val[j]);
+      }
+      if (!ok && load_error.ok())
+        load_error = Status::Corruption("section \"" + p +
+                                        "x_indices\": the features of the current state do not "
+                                        "fit feature set \"" + spec.feature_sets[f].name + "\"");
+    }
+  }
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    PrefixedVisitor uv("unit/" + std::to_string(u) + "/", v);
+    units[u]->visit_state(uv);
+  }
+}
+
+Result<std::unique_ptr<Horde>> Horde::create(const HordeSpec& spec, const HordeOptions& options) {
+  if (Status s = validate(spec); !s.ok()) return s;
+  if (options.threads == 0)
+    return Status::InvalidArgument("threads: expected at least 1, got 0");
+  auto impl = std::make_unique<Impl>();
+  impl->spec = spec;
+  impl->options = options;
+  if (Status s = impl->build(); !s.ok()) return s;
+  return std::unique_ptr<Horde>(new Horde(std::move(impl)));
+}
+
+Horde::Horde(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Horde::~Horde() = default;
+
+const HordeSpec& Horde::spec() const { return impl_->spec; }
+const std::vector<std::string>& Horde::sensors() const { return impl_->signals->sensors(); }
+std::size_t Horde::n_demons() const { return impl_->spec.demons.size(); }
+bool Horde::has_state() const { return impl_->has_state != 0; }
+void Horde::break_trajectory() { impl_->gap(); }
+std::span<const double> Horde::values() const { return impl_->values; }
+std::span<const double> Horde::predictions() const { return impl_->predictions; }
+const HordeCounters& Horde::counters() const { return impl_->counters; }
+
+void Horde::observe(std::span<const double> sensors, ReturnSink* sink) {
+  Impl& m = *impl_;
+  ++m.counters.observations;
+  // A state with no action recorded breaks the chain of transitions.
+  if (m.has_state && !m.has_action) m.gap();
+
+  // Signals, in order; a missing reading is held or skips the observation.
+  SignalCounters sc;
+  const bool complete = m.signals->compute(sensors, &sc);
+  m.counters.held += sc.held;
+  m.counters.skipped += sc.skipped;
+  if (!complete) {
+    m.gap();
+    return;
+  }
+
+  const bool learn = m.has_state && m.has_action;
+  m.cur = 1 - m.cur;
+  m.compute_features();
+  m.compute_policies();
+  m.refresh_frame();
+  m.frame.learn = learn;
+  m.frame.action = static_cast<std::size_t>(m.action);
+  m.frame.b = m.b;
+  m.frame.step = m.counters.updates;
+  m.frame.obs = m.counters.observations - 1;
+  m.frame.parallel_returns = sink == nullptr;
+  auto body = [&m](std::size_t u) { m.units[u]->step(m.frame); };
+  for (const auto& plan : m.plans) m.pool->run(plan, body);
+  if (sink != nullptr)
+    for (auto& u : m.units) u->returns_step(m.frame, sink);
+  if (learn) ++m.counters.updates;
+  m.sum_unit_counters();
+  m.has_state = 1;
+  m.has_action = 0;
+}
+
+void Horde::act(std::size_t action, double b) {
+  Impl& m = *impl_;
+  if (!m.has_state) return;
+  m.action = action;
+  m.b = b;
+  m.has_action = 1;
+  for (std::size_t u : m.action_units) m.units[u]->act(action, m.predictions);
+}
+
+bool Horde::behaviour(std::span<double> probs) const {
+  const Impl& m = *impl_;
+  if (m.spec.behaviour == kNone) return false;
+  const double* row = m.pi[m.cur].data() + m.spec.behaviour * m.n_actions;
+  std::copy(row, row + m.n_actions, probs.begin());
+  return true;
+}
+
+const ReturnStats& Horde::return_stats(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  const ReturnStats* s = impl_->units[u]->return_stats(j);
+  return s != nullptr ? *s : impl_->empty_stats;
+}
+
+std::string Horde::return_summary(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->return_summary(j);
+}
+
+bool Horde::frozen(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->frozen(j);
+}
+
+std::uint64_t Horde::frozen_at(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->frozen_at(j);
+}
+
+std::vector<UnitInfo> Horde::units() const {
+  std::vector<UnitInfo> out;
+  for (const auto& u : impl_->units) out.push_back(u->info());
+  return out;
+}
+
+double Horde::bytes_touched_per_step() const {
+  double bytes = 0.0;
+  for (const auto& u : impl_->units) bytes += u->bytes_touched(impl_->frame);
+  return bytes;
+}
+
+std::size_t Horde::memory_bytes() const {
+  std::size_t bytes = 0;
+  for (const auto& u : impl_->units) {
+    const UnitInfo i = u->info();
+    bytes += i.weight_bytes + i.trace_bytes + i.return_bytes;
+  }
+  return bytes;
+}
+
+std::vector<double> Horde::weights(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->weights(j);
+}
+
+Status Horde::save(const std::string& path) const {
+  CheckpointWriter writer;
+  const std::string layout = impl_->layout();
+  writer.add_string("horde/layout", layout);
+  StateSaver saver("", &writer);
+  impl_->visit(saver, /*loading=*/false);
+  if (!writer.status().ok()) return writer.status();
+  return writer.write_atomically(path);
+}
+
+Status Horde::restore(const std::string& path) {
+  auto ckpt = Checkpoint::read(path);
+  if (!ckpt.ok()) return ckpt.status();
+  const Checkpoint& c = ckpt.value();
+  auto layout = c.string("horde/layout");
+  if (!layout.ok())
+    return Status::Corruption(path + ": not a horde checkpoint: " + layout.status().message());
+  auto fresh = std::make_unique<Impl>();
+  fresh->spec = impl_->spec;
+  fresh->options = impl_->options;
+  if (Status s = fresh->build(); !s.ok()) return s;
+  if (layout.value() != fresh->layout())
+    return Status::InvalidArgument(path +
+                                   ": the checkpoint was written by a horde with other demons, "
+                                   "learners or features; this horde is:\n" +
+                                   fresh->layout() + "the checkpoint's is:\n" +
+                                   std::string(layout.value()));
+  StateLoader loader("", c);
+  fresh->visit(loader, /*loading=*/true);
+  if (!loader.status().ok()) return Status::Corruption(path + ": " + loader.status().message());
+  if (!fresh->load_error.ok()) return fresh->load_error;
+  // The stacked features of S_t follow from x(S_t).
+  fresh->restack_current();
+  fresh->sum_unit_counters();
+  fresh->refresh_frame();
+  impl_ = std::move(fresh);
+  return Status::Ok();
+}
+
+}  // namespace horde
