@@ -22,30 +22,31 @@ ninja -C build-asan
 # minutes each at -O0 under the sanitizers. They run in the Release build
 # above; here the experiments' code runs through their small unit tests.
 #
-# One process per shard, not ctest's one per test: a sanitized -O0 binary
-# takes 0.7 s to start and exit (registering and leak-scanning its globals),
-# which over ~750 tests was more than half of this phase (540 s against
-# about 250 s in $jobs shards; docs/performance.md). Every test here is a
-# GoogleTest of horde_tests (the Python module is not built under the
-# sanitizers); a failing shard prints its log.
+# One process per shard of each test binary, not ctest's one per test: a
+# sanitized -O0 binary takes 0.7 s to start and exit (registering and
+# leak-scanning its globals), which over ~750 tests was more than half of this
+# phase (docs/performance.md). Every test here is a GoogleTest (the Python
+# module is not built under the sanitizers); a failing shard prints its log.
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
-pids=()
-for ((i = 0; i < jobs; i++)); do
-  (cd build-asan && GTEST_TOTAL_SHARDS=$jobs GTEST_SHARD_INDEX=$i \
-     ./horde_tests --gtest_filter='-*Quick*' --gtest_brief=1 >"shard-$i.log" 2>&1) &
-  pids+=($!)
-done
+mapfile -t binaries < build-asan/test-binaries.txt
 failed=0
-for ((i = 0; i < jobs; i++)); do
-  if ! wait "${pids[$i]}"; then
-    echo "== sanitizer shard $i of $jobs failed:"
-    cat "build-asan/shard-$i.log"
-    failed=1
-  else
-    grep -h -E '^\[  (PASSED|SKIPPED) +\]' "build-asan/shard-$i.log" | sed "s/^/shard $i: /" | head -n 3
-  fi
+passed=0
+for bin in "${binaries[@]}"; do
+  pids=()
+  for ((i = 0; i < jobs; i++)); do
+    (cd build-asan && GTEST_TOTAL_SHARDS=$jobs GTEST_SHARD_INDEX=$i \
+       "./$bin" --gtest_filter='-*Quick*' --gtest_brief=1 >"shard-$bin-$i.log" 2>&1) &
+    pids+=($!)
+  done
+  for ((i = 0; i < jobs; i++)); do
+    if ! wait "${pids[$i]}"; then
+      echo "== sanitizer shard $i of $jobs of $bin failed:"
+      cat "build-asan/shard-$bin-$i.log"
+      failed=1
+    fi
+    n=$(grep -h -E '^\[  PASSED  \] [0-9]+ test' "build-asan/shard-$bin-$i.log" | grep -o -E '[0-9]+' | head -1)
+    passed=$((passed + ${n:-0}))
+  done
 done
 [ "$failed" -eq 0 ] || exit 1
-in_ctest=$(ctest --test-dir build-asan -N | grep -c 'Test *#')
-quick=$(ctest --test-dir build-asan -N -R 'Quick' | grep -c 'Test *#')
-echo "Sanitizers: $((in_ctest - quick)) tests of horde_tests, all but the $quick quick-mode experiment tests (run in Release above)"
+echo "Sanitizers: $passed tests passed in ${#binaries[@]} test binaries (all but the quick-mode experiment tests, run in Release above)"
