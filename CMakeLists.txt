@@ -57,7 +57,7 @@ find_package(mujoco REQUIRED)
 # horde_layer(NAME DIR [DEPS layer...] [LIBS external...] [EMBED ...])
 function(horde_layer name)
   cmake_parse_arguments(L "" "" "DEPS;LIBS;EXTRA" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cc)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cc)
   add_library(horde_${name} STATIC ${sources} ${L_EXTRA})
   target_include_directories(horde_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include
                                            PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -101,13 +101,16 @@ horde_layer(streams DEPS robots learners features util LIBS nlohmann_json::nlohm
 horde_layer(report DEPS util LIBS nlohmann_json::nlohmann_json)
 horde_layer(run DEPS engine streams robots report questions learners features state util
             LIBS nlohmann_json::nlohmann_json)
+# The experiments split by concern, one folder each (src/experiments/NAME/).
+file(GLOB HORDE_EXPERIMENT_PARTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/experiments/*/*.cc)
 horde_layer(experiments DEPS run engine streams robots report questions learners traces
-            features state util LIBS nlohmann_json::nlohmann_json Threads::Threads)
+            features state util LIBS nlohmann_json::nlohmann_json Threads::Threads
+            EXTRA ${HORDE_EXPERIMENT_PARTS})
 
 file(GLOB HORDE_ROBOT_MODELS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/robots/models/*.xml)
 horde_embed(horde_robots horde model_file robots/models.h ${HORDE_ROBOT_MODELS})
 horde_embed(horde_report horde report_script report/scripts.h
-            ${PROJECT_SOURCE_DIR}/src/report/plot.py ${PROJECT_SOURCE_DIR}/src/run/report.py)
+            ${PROJECT_SOURCE_DIR}/src/report/plot.py)
 # The shipped horde, experiment and sweep files: `horde run`'s default horde,
 # the experiments' files and the Python module's built-in hordes, so that the
 # binary and the module work from any directory.
@@ -116,6 +119,10 @@ file(GLOB HORDE_SHIPPED_FILES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/examples/experiments/*.toml
      ${PROJECT_SOURCE_DIR}/examples/sweeps/*.toml)
 horde_embed(horde_run horde shipped_file horde/run/shipped.h ${HORDE_SHIPPED_FILES})
+# The prose of the experiments' reports (src/experiments/report_template.h).
+file(GLOB HORDE_REPORT_TEMPLATES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/experiments/templates/*.md)
+horde_embed(horde_experiments horde::experiments report_template_file experiments/templates.h
+            ${HORDE_REPORT_TEMPLATES})
 
 # The benchmark workloads and the machine measurements `horde bench` and
 # bench/ share.

@@ -85,8 +85,8 @@ def main():
                                     cwd=ROOT, text=True).split()
     problems = []
     for f in files:
-        if not f.endswith((".h", ".cc")):
-            continue
+        if not f.endswith((".h", ".cc")) or not (ROOT / f).exists():
+            continue  # not C++, or deleted in the working tree
         parts = f.split("/")
         if parts[0] == "include":
             owner = parts[2]

@@ -1,10 +1,5 @@
 #include "cli/bench.h"
 
-#include <malloc.h>
-#include <sys/resource.h>
-#include <time.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -25,16 +20,31 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "horde/features/feature_set.h"
-#include "horde/engine/horde.h"
+#include "bench/measurements.h"
+#include "bench/machine.h"
 #include "bench/workloads.h"
-#include "horde/learners/registry.h"
 
 namespace horde::cli {
 namespace {
 
+using bench::Bandwidth;
+using bench::ConstantCost;
+using bench::Resident;
+using bench::Shape;
+using bench::Throughput;
+using bench::Window;
+using bench::Workload;
+using bench::cpu_model;
+using bench::measure_bandwidth;
+using bench::reset_peak_resident;
+using bench::resident;
+using bench::run_constant_cost;
+using bench::run_engine;
+using bench::run_per_demon;
+using bench::shape_of;
+using bench::workloads;
+
 constexpr std::string_view kCommand = "bench";
-using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kMiB = 1024.0 * 1024.0;
 
@@ -64,68 +74,6 @@ struct BenchFlags {
   std::string json;
 };
 
-double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
-
-// Process CPU time in seconds (every thread).
-double cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-// ---- the machine -------------------------------------------------------------
-
-std::string cpu_model() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) {
-      const std::size_t colon = line.find(':');
-      if (colon != std::string::npos) {
-        const std::size_t b = line.find_first_not_of(" \t", colon + 1);
-        return b == std::string::npos ? "" : line.substr(b);
-      }
-    }
-  return "unknown";
-}
-
-// A "Key:   123 kB" line of a /proc file, in bytes; NaN when absent.
-double proc_kb(const char* path, std::string_view key) {
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind(key, 0) == 0 && line.size() > key.size() && line[key.size()] == ':')
-      return 1024.0 * std::strtod(line.c_str() + key.size() + 1, nullptr);
-  return kNaN;
-}
-
-// Resident memory: the peak (getrusage ru_maxrss) and the current
-// (/proc/self/status VmRSS), in MiB.
-struct Resident {
-  double peak_mib = kNaN;
-  double current_mib = kNaN;
-  double heap_mib = kNaN;  // allocated and not freed (glibc mallinfo2), mmap'd blocks included
-};
-
-Resident resident() {
-  Resident r;
-  rusage u{};
-  if (getrusage(RUSAGE_SELF, &u) == 0) r.peak_mib = static_cast<double>(u.ru_maxrss) / 1024.0;
-  r.current_mib = proc_kb("/proc/self/status", "VmRSS") / kMiB;
-  const struct mallinfo2 mi = mallinfo2();
-  r.heap_mib = static_cast<double>(mi.uordblks + mi.hblkhd) / kMiB;
-  return r;
-}
-
-// Resets the kernel's peak-RSS mark (ru_maxrss and VmHWM) to the current RSS,
-// so each measurement's peak is its own; false where the kernel refuses.
-bool reset_peak_resident() {
-  std::ofstream out("/proc/self/clear_refs");
-  if (!out) return false;
-  out << "5";
-  out.close();
-  return static_cast<bool>(out);
-}
 
 nlohmann::ordered_json to_json(const Resident& r) {
   return {{"peak_ru_maxrss_mib", r.peak_mib},
@@ -133,141 +81,6 @@ nlohmann::ordered_json to_json(const Resident& r) {
           {"heap_allocated_mib", r.heap_mib}};
 }
 
-// Memory bandwidth: a memcpy of `bytes` repeated, bytes read + written per
-// second (the best repetition), on one thread and split over all hardware
-// threads.
-struct Bandwidth {
-  std::size_t bytes = 0;
-  int repetitions = 0;
-  std::size_t threads = 1;     // of the second figure
-  double one_thread = 0.0;     // bytes/s
-  double all_threads = 0.0;    // bytes/s
-  double bound() const { return std::max(one_thread, all_threads); }
-};
-
-Bandwidth measure_bandwidth(std::size_t bytes, int repetitions) {
-  Bandwidth b;
-  b.bytes = bytes;
-  b.repetitions = repetitions;
-  b.threads = std::max(1u, std::thread::hardware_concurrency());
-  std::unique_ptr<char[]> src(new char[bytes]), dst(new char[bytes]);
-  std::memset(src.get(), 1, bytes);  // fault every page in before timing
-  std::memset(dst.get(), 0, bytes);
-  auto copy = [&](std::size_t threads) {
-    double best = 0.0;
-    for (int r = 0; r < repetitions; ++r) {
-      const Clock::time_point t0 = Clock::now();
-      if (threads == 1) {
-        std::memcpy(dst.get(), src.get(), bytes);
-      } else {
-        std::vector<std::thread> pool;
-        const std::size_t slice = bytes / threads;
-        for (std::size_t k = 0; k < threads; ++k) {
-          const std::size_t begin = k * slice, n = k + 1 == threads ? bytes - begin : slice;
-          pool.emplace_back([&, begin, n] { std::memcpy(dst.get() + begin, src.get() + begin, n); });
-        }
-        for (std::thread& t : pool) t.join();
-      }
-      const double s = seconds(Clock::now() - t0);
-      best = std::max(best, 2.0 * static_cast<double>(bytes) / s);
-      src[static_cast<std::size_t>(r) % bytes] = static_cast<char>(r);  // a new copy each time
-    }
-    return best;
-  };
-  b.one_thread = copy(1);
-  b.all_threads = b.threads > 1 ? copy(b.threads) : b.one_thread;
-  if (static_cast<volatile char*>(dst.get())[bytes / 2] != 1) b.all_threads = b.one_thread;
-  return b;
-}
-
-// ---- the workloads -----------------------------------------------------------
-
-struct Workload {
-  std::string name;
-  std::function<HordeSpec(std::size_t divisor)> build;  // demons / divisor
-  std::size_t warmup = 0;  // steps before anything is timed
-  std::size_t steps = 0;   // timed steps of the engine
-};
-
-std::vector<Workload> workloads(const std::string& which) {
-  std::vector<Workload> out;
-  if (which == "nexting" || which == "all")
-    // The robot turns once in about 60 steps, so after 100 the traces of
-    // every timescale hold about every feature they will ever hold.
-    out.push_back({.name = "nexting",
-                   .build =
-                       [](std::size_t d) {
-                         return nexting_spec({.cumulants = std::max<std::size_t>(1, 1000 / d)});
-                       },
-                   .warmup = 100,
-                   .steps = 100});
-  if (which == "scaling" || which == "all")
-    // rho is 0 on 4 steps in 5, so the traces are short from the first step.
-    out.push_back({.name = "scaling",
-                   .build =
-                       [](std::size_t d) {
-                         return scaling_spec({.demons = std::max<std::size_t>(1, 8000 / d),
-                                              .policies = std::max<std::size_t>(1, 300 / d)});
-                       },
-                   .warmup = 30,
-                   .steps = 100});
-  return out;
-}
-
-// What a spec is, in the counts its goals are stated for.
-struct Shape {
-  std::size_t demons = 0;
-  std::size_t features = 0;
-  std::size_t max_active = 0;
-  std::size_t policies = 0;  // distinct target policies
-  bool on_policy = false;    // the one target policy is the behaviour
-  std::string learners;      // e.g. "td"
-  double state_bytes = 0.0;  // weights (w, h) in float, for a memory check
-};
-
-Shape shape_of(const HordeSpec& spec) {
-  Shape s;
-  s.demons = spec.demons.size();
-  std::vector<bool> target(spec.policies.size(), false);
-  for (const DemonSpec& d : spec.demons)
-    if (d.policy < target.size()) target[d.policy] = true;
-  s.policies = static_cast<std::size_t>(std::count(target.begin(), target.end(), true));
-  s.on_policy = spec.behaviour < target.size() && target[spec.behaviour] && s.policies == 1;
-  std::vector<std::size_t> n(spec.feature_sets.size(), 0);
-  for (std::size_t f = 0; f < spec.feature_sets.size(); ++f) {
-    Result<FeatureSet> fs = FeatureSet::create(spec.feature_sets[f].config);
-    if (!fs.ok()) continue;
-    n[f] = fs.value().size();
-    if (f == 0) {
-      s.features = fs.value().size();
-      s.max_active = fs.value().max_active();
-    }
-  }
-  for (const DemonSpec& d : spec.demons) {
-    if (s.learners.find(d.learner.algorithm) == std::string::npos)
-      s.learners += (s.learners.empty() ? "" : ",") + d.learner.algorithm;
-    const LearnerInfo* info = find_learner(d.learner.algorithm);
-    const double vectors = info != nullptr && info->has_h ? 2.0 : 1.0;
-    s.state_bytes += vectors * sizeof(float) * static_cast<double>(n[d.feature_set]);
-  }
-  return s;
-}
-
-// What one design did over its timed steps.
-struct Throughput {
-  bool measured = false;
-  std::string skipped;     // why not, when !measured
-  double create_s = kNaN;  // building it: allocation and zeroing included
-  std::size_t steps = 0;
-  double step_s = kNaN;    // mean wall time per step (the stream excluded)
-  double steps_per_s() const { return 1.0 / step_s; }
-  double cpu_step_s = kNaN;  // process CPU per step over the timed steps (stream included)
-  double bytes_per_step = kNaN;  // engine only: mean bytes_touched_per_step()
-  double memory_bytes = kNaN;    // what the design says it holds
-  std::size_t units = 0;         // engine only
-  Resident rss;                  // after the timed steps
-  std::vector<double> values;    // every demon's value after `snapshot` steps
-};
 
 nlohmann::ordered_json to_json(const Throughput& t) {
   nlohmann::ordered_json j;
@@ -288,113 +101,6 @@ nlohmann::ordered_json to_json(const Throughput& t) {
   return j;
 }
 
-// Feeds `learners` (the engine or the per-demon objects) `warmup + steps`
-// steps of the stream, timing the last `steps`: observe(S_t), the behaviour
-// at S_t and act(A_t). The stream's own work is not timed (but is in the
-// process CPU time). `after(t)` runs after every step, outside the timing.
-template <typename Observe, typename Behaviour, typename Act, typename After>
-void drive(SyntheticStream& stream, std::span<double> probs, std::size_t warmup, std::size_t steps,
-           Throughput* out, Observe&& observe, Behaviour&& behaviour, Act&& act, After&& after) {
-  Clock::duration timed{};
-  double cpu0 = 0.0;
-  for (std::size_t t = 1; t <= warmup + steps; ++t) {
-    if (t == warmup + 1) cpu0 = cpu_seconds();
-    const Clock::time_point t0 = Clock::now();
-    observe(stream.sensors());
-    behaviour(probs);
-    const Clock::time_point t1 = Clock::now();
-    const std::size_t a = stream.act(probs);
-    const Clock::time_point t2 = Clock::now();
-    act(a, probs[a]);
-    const Clock::time_point t3 = Clock::now();
-    if (t > warmup) timed += (t1 - t0) + (t3 - t2);
-    after(t);
-  }
-  out->steps = steps;
-  out->step_s = seconds(timed) / static_cast<double>(steps);
-  out->cpu_step_s = (cpu_seconds() - cpu0) / static_cast<double>(steps);
-}
-
-Result<Throughput> run_engine(const HordeSpec& spec, std::size_t threads, std::uint64_t seed,
-                              std::size_t warmup, std::size_t steps, std::size_t snapshot) {
-  Throughput r;
-  const Clock::time_point t0 = Clock::now();
-  Result<std::unique_ptr<Horde>> made = Horde::create(spec, {.threads = threads});
-  if (!made.ok()) return made.status();
-  Horde& engine = *made.value();
-  r.create_s = seconds(Clock::now() - t0);
-  r.units = engine.units().size();
-  r.memory_bytes = static_cast<double>(engine.memory_bytes());
-  SyntheticStream stream(spec, seed);
-  std::vector<double> probs(spec.actions.size());
-  double bytes = 0.0;
-  drive(
-      stream, probs, warmup, steps, &r, [&](std::span<const double> s) { engine.observe(s); },
-      [&](std::span<double> p) { engine.behaviour(p); },
-      [&](std::size_t a, double b) { engine.act(a, b); },
-      [&](std::size_t t) {
-        if (t > warmup) bytes += engine.bytes_touched_per_step();
-        if (t == snapshot) r.values.assign(engine.values().begin(), engine.values().end());
-      });
-  r.bytes_per_step = bytes / static_cast<double>(steps);
-  r.rss = resident();
-  r.measured = true;
-  return r;
-}
-
-Result<Throughput> run_per_demon(const HordeSpec& spec, std::uint64_t seed, std::size_t warmup,
-                                 std::size_t steps) {
-  Throughput r;
-  const Clock::time_point t0 = Clock::now();
-  Result<std::unique_ptr<PerDemonLearners>> made = PerDemonLearners::create(spec);
-  if (!made.ok()) return made.status();
-  PerDemonLearners& learners = *made.value();
-  r.create_s = seconds(Clock::now() - t0);
-  r.memory_bytes = static_cast<double>(learners.memory_bytes());
-  SyntheticStream stream(spec, seed);
-  const std::vector<double>& fixed = spec.policies[spec.behaviour].probabilities;
-  std::vector<double> probs(spec.actions.size());
-  drive(
-      stream, probs, warmup, steps, &r, [&](std::span<const double> s) { learners.observe(s); },
-      [&](std::span<double> p) { std::copy(fixed.begin(), fixed.end(), p.begin()); },
-      [&](std::size_t a, double b) { learners.act(a, b); }, [](std::size_t) {});
-  r.values.assign(learners.values().begin(), learners.values().end());
-  r.rss = resident();
-  r.measured = true;
-  return r;
-}
-
-// The constant-cost check: per-step time over two windows of one run.
-struct Window {
-  std::size_t first = 0;  // steps first+1 .. first+length
-  std::size_t length = 0;
-  double mean_s = kNaN;
-  double median_s = kNaN;
-  double cpu_s = kNaN;  // process CPU per step, the stream included
-  double bytes = kNaN;  // mean Horde::bytes_touched_per_step(): the work, machine aside
-  Resident rss;         // at the window's last step
-};
-
-struct ConstantCost {
-  std::size_t divisor = 1;
-  std::size_t demons = 0;
-  std::size_t units = 0;
-  bool peak_reset = false;  // whether ru_maxrss was reset before this run
-  double run_s = kNaN;
-  Window early, late;
-  double ratio() const { return late.mean_s / early.mean_s; }  // mean wall time
-  // The interleaved comparison: the old engine's next `length` steps against
-  // a fresh engine of the same spec and stream over steps early.first+1 ..
-  // early.first+length (a replay of the early window), alternating blocks of
-  // `block` steps, so that both are timed under the same machine conditions.
-  std::size_t block = 0;  // kBlock, or a tenth of a shorter window
-  std::size_t blocks = 0;
-  double old_cpu_s = kNaN, fresh_cpu_s = kNaN;    // process CPU per step
-  double old_wall_s = kNaN, fresh_wall_s = kNaN;  // mean wall per step
-  double interleaved_ratio() const { return old_cpu_s / fresh_cpu_s; }
-};
-
-constexpr std::size_t kBlock = 100;
 
 nlohmann::ordered_json to_json(const Window& w) {
   return {{"steps", fmt::format("{}-{}", w.first, w.first + w.length)},
@@ -405,92 +111,6 @@ nlohmann::ordered_json to_json(const Window& w) {
           {"resident", to_json(w.rss)}};
 }
 
-Result<ConstantCost> run_constant_cost(const HordeSpec& spec, std::size_t threads,
-                                       std::uint64_t seed, std::size_t early_first,
-                                       std::size_t late_first, std::size_t length) {
-  ConstantCost c;
-  c.demons = spec.demons.size();
-  c.peak_reset = reset_peak_resident();
-  const Clock::time_point start = Clock::now();
-  Result<std::unique_ptr<Horde>> made = Horde::create(spec, {.threads = threads});
-  if (!made.ok()) return made.status();
-  Horde& engine = *made.value();
-  c.units = engine.units().size();
-  SyntheticStream stream(spec, seed);
-  std::vector<double> probs(spec.actions.size());
-  std::vector<double> durations(length);
-  c.early.first = early_first;
-  c.late.first = late_first;
-  c.early.length = c.late.length = length;
-  double cpu0 = 0.0, bytes = 0.0;
-  for (std::size_t t = 1; t <= late_first + length; ++t) {
-    Window* w = t > early_first && t <= early_first + length ? &c.early
-                : t > late_first                             ? &c.late
-                                                             : nullptr;
-    if (w != nullptr && t == w->first + 1) {
-      bytes = 0.0;
-      cpu0 = cpu_seconds();
-    }
-    const Clock::time_point t0 = Clock::now();
-    engine.observe(stream.sensors());
-    engine.behaviour(probs);
-    const Clock::time_point t1 = Clock::now();
-    const std::size_t a = stream.act(probs);
-    const Clock::time_point t2 = Clock::now();
-    engine.act(a, probs[a]);
-    const Clock::time_point t3 = Clock::now();
-    if (w == nullptr) continue;
-    durations[t - w->first - 1] = seconds((t1 - t0) + (t3 - t2));
-    bytes += engine.bytes_touched_per_step();
-    if (t == w->first + length) {
-      w->cpu_s = (cpu_seconds() - cpu0) / static_cast<double>(length);
-      w->bytes = bytes / static_cast<double>(length);
-      double sum = 0.0;
-      for (double d : durations) sum += d;
-      w->mean_s = sum / static_cast<double>(length);
-      std::nth_element(durations.begin(), durations.begin() + length / 2, durations.end());
-      w->median_s = durations[length / 2];
-      w->rss = resident();
-    }
-  }
-
-  // The interleaved comparison (see ConstantCost).
-  Result<std::unique_ptr<Horde>> made_fresh = Horde::create(spec, {.threads = threads});
-  if (!made_fresh.ok()) return made_fresh.status();
-  Horde& fresh = *made_fresh.value();
-  SyntheticStream fresh_stream(spec, seed);
-  auto step = [&](Horde& h, SyntheticStream& s) {
-    const Clock::time_point t0 = Clock::now();
-    h.observe(s.sensors());
-    h.behaviour(probs);
-    const Clock::time_point t1 = Clock::now();
-    const std::size_t a = s.act(probs);
-    const Clock::time_point t2 = Clock::now();
-    h.act(a, probs[a]);
-    return (t1 - t0) + (Clock::now() - t2);
-  };
-  for (std::size_t t = 1; t <= early_first; ++t) step(fresh, fresh_stream);
-  const std::size_t block = std::max<std::size_t>(1, std::min(kBlock, length / 10));
-  c.block = block;
-  c.blocks = std::max<std::size_t>(1, length / block);
-  Clock::duration wall_old{}, wall_fresh{};
-  double cpu_old = 0.0, cpu_fresh = 0.0;
-  for (std::size_t b = 0; b < c.blocks; ++b) {
-    double c0 = cpu_seconds();
-    for (std::size_t k = 0; k < block; ++k) wall_old += step(engine, stream);
-    const double c1 = cpu_seconds();
-    cpu_old += c1 - c0;
-    for (std::size_t k = 0; k < block; ++k) wall_fresh += step(fresh, fresh_stream);
-    cpu_fresh += cpu_seconds() - c1;
-  }
-  const double n = static_cast<double>(c.blocks * block);
-  c.old_cpu_s = cpu_old / n;
-  c.fresh_cpu_s = cpu_fresh / n;
-  c.old_wall_s = seconds(wall_old) / n;
-  c.fresh_wall_s = seconds(wall_fresh) / n;
-  c.run_s = seconds(Clock::now() - start);
-  return c;
-}
 
 // ---- output ------------------------------------------------------------------
 
@@ -624,7 +244,7 @@ int run_bench(const BenchFlags& f) {
   const Bandwidth bw = measure_bandwidth(bandwidth_bytes, bandwidth_reps);
 
   // 3. Throughput: the engine, then one object per demon, on the same stream.
-  const double available = proc_kb("/proc/meminfo", "MemAvailable");
+  const double available = bench::available_memory();
   for (WorkloadResult& r : results) {
     const Workload w = workloads(r.name).front();
     const HordeSpec spec = w.build(r.divisor);
@@ -648,7 +268,7 @@ int run_bench(const BenchFlags& f) {
       if (!e.ok()) return internal(e.status());
       r.engine = std::move(e).value();
     }
-    const double available_now = proc_kb("/proc/meminfo", "MemAvailable");
+    const double available_now = bench::available_memory();
     if (!(per_demon_need < available_now)) {
       r.per_demon.skipped = fmt::format("needs about {:.1f} GiB, {:.1f} GiB available",
                                         per_demon_need / (kMiB * 1024),

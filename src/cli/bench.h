@@ -5,7 +5,7 @@
 //   horde bench --workload nexting --threads 2 --json nexting.json
 //   horde bench --quick                  # scaled down: a few seconds, for CI
 //
-// The workloads (horde/horde/workloads.h) are built in code and fed a seeded
+// The workloads (bench/workloads.h) are built in code and fed a seeded
 // synthetic sensorimotor stream:
 //  - nexting: 6,000 TD(lambda) demons over 6,065 binary features, 457 active;
 //  - scaling: 8,000 GTD(lambda) demons about 300 single-action policies over

@@ -90,10 +90,7 @@ constexpr std::size_t kNumParamFlags = std::size(kParamFlags);
 // The flags a learner reads, as --help and messages list them.
 std::string describe_uses(const LearnerInfo& info) {
   std::string out;
-  std::string_view list = info.uses;
-  while (!list.empty()) {
-    const std::size_t comma = list.find(',');
-    const std::string_view field = list.substr(0, comma);
+  for (const std::string_view field : info.uses) {
     std::string flag;
     if (field == "alpha_h") {
       flag = "--eta or --alpha-h";
@@ -103,8 +100,6 @@ std::string describe_uses(const LearnerInfo& info) {
       if (flag.empty()) flag = fmt::format("(parameter {})", field);
     }
     out += (out.empty() ? "" : ", ") + flag;
-    if (comma == std::string_view::npos) break;
-    list.remove_prefix(comma + 1);
   }
   return out.empty() ? "no parameters" : out;
 }
@@ -171,17 +166,12 @@ Status finite_flag(std::string_view flag, double v) {
 Status resolve_params(const LearnFlags& f, const LearnerInfo& info, LearnerSpec* spec) {
   const std::string uses = describe_uses(info);
   // Every field the learner reads must be one `learn` can set.
-  std::string_view list = info.uses;
-  while (!list.empty()) {
-    const std::size_t comma = list.find(',');
-    const std::string_view field = list.substr(0, comma);
+  for (const std::string_view field : info.uses) {
     bool known = field == "alpha_h";
     for (const ParamFlag& p : kParamFlags) known = known || p.field == field;
     if (!known)
       return Status::InvalidArgument(fmt::format(
           "algorithm {} reads parameter {}, which horde learn has no flag for", info.name, field));
-    if (comma == std::string_view::npos) break;
-    list.remove_prefix(comma + 1);
   }
   for (std::size_t k = 0; k < kNumParamFlags; ++k) {
     const ParamFlag& p = kParamFlags[k];

@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <functional>
 #include <numeric>
 #include <sstream>
+#include <string>
 #include <tuple>
+#include <unordered_map>
 
 #include "horde/questions/compiled_expression.h"
 #include "horde/features/action_features.h"
@@ -26,28 +28,66 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The key under which demons share a unit (and so a trace): everything the
 // learner update depends on except the cumulant and terminal pseudo-reward.
-std::string group_key(const DemonSpec& d, std::size_t stage) {
-  std::ostringstream k;
-  k.precision(17);
-  const LearnerParams& p = d.learner.params;
-  const TraceOptions& t = d.learner.trace;
-  const LearnerInfo* info = find_learner(d.learner.algorithm);
-  // Constants by value (their text may be rounded), anything else by text.
-  auto expr = [](const Expression& e) {
-    std::ostringstream o;
-    o.precision(17);
-    if (e.kind == Expression::Kind::kConstant) o << "=" << e.value;
-    else o << e.text;
-    return o.str();
+// Compared by value, field by field, with the whole LearnerParams and
+// TraceOptions in it: a field added to either is part of the key without a
+// change here (tests/engine/unit_key_test.cc checks every field).
+struct UnitKey {
+  // A gamma or lambda: a constant by value (its text may be rounded),
+  // anything else by its text.
+  struct Expr {
+    bool constant = false;
+    double value = 0.0;
+    std::string text;
+    bool operator==(const Expr&) const = default;
   };
-  k << stage << '|' << d.feature_set << '|' << d.policy << '|' << expr(d.gamma) << '|'
-    << expr(d.lambda) << '|' << (info ? info->name : d.learner.algorithm) << '|' << p.alpha << ','
-    << p.alpha_h << ',' << p.beta << ',' << p.zeta << ',' << p.psi0 << ',' << p.psi_max << ','
-    << p.rho_bar << ',' << p.c_bar << ',' << p.tdrc_beta << ',' << p.epsilon << '|'
-    << static_cast<int>(t.kind) << ',' << t.threshold << ',' << t.max_entries << '|'
-    << static_cast<int>(d.returns) << ',' << d.return_weight_cap;
-  return k.str();
+  std::size_t stage = 0;
+  std::size_t feature_set = 0;
+  std::size_t policy = 0;
+  Expr gamma, lambda;
+  std::string learner;  // the canonical name
+  LearnerParams params;
+  TraceOptions trace;
+  OffPolicyReturn returns = OffPolicyReturn::kMatchedOnly;
+  double return_weight_cap = 0.0;
+  bool operator==(const UnitKey&) const = default;
+};
+
+UnitKey unit_key(const DemonSpec& d, std::size_t stage) {
+  auto expr = [](const Expression& e) {
+    if (e.kind == Expression::Kind::kConstant)
+      return UnitKey::Expr{.constant = true, .value = e.value};
+    return UnitKey::Expr{.text = e.text};
+  };
+  const LearnerInfo* info = find_learner(d.learner.algorithm);
+  return UnitKey{.stage = stage,
+                 .feature_set = d.feature_set,
+                 .policy = d.policy,
+                 .gamma = expr(d.gamma),
+                 .lambda = expr(d.lambda),
+                 .learner = std::string(info ? info->name : d.learner.algorithm),
+                 .params = d.learner.params,
+                 .trace = d.learner.trace,
+                 .returns = d.returns,
+                 .return_weight_cap = d.return_weight_cap};
 }
+
+// Hashes a few fields of the key; equal keys agree on them, and
+// UnitKey::operator== decides. (std::hash<double> gives 0 and -0, which
+// compare equal, the same hash.)
+struct UnitKeyHash {
+  std::size_t operator()(const UnitKey& k) const {
+    std::size_t h = 0;
+    auto mix = [&h](std::size_t v) { h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2); };
+    mix(k.stage);
+    mix(k.feature_set);
+    mix(k.policy);
+    mix(std::hash<std::string>{}(k.learner));
+    for (const UnitKey::Expr* e : {&k.gamma, &k.lambda})
+      mix(e->constant ? std::hash<double>{}(e->value) : std::hash<std::string>{}(e->text));
+    mix(std::hash<double>{}(k.params.alpha));
+    return h;
+  }
+};
 
 // One feature set of the spec, computed once per step, double-buffered
 // (S_{t-1} and S_t), with the stacked phi(s, a) when action-value demons use
@@ -181,18 +221,18 @@ Status Horde::Impl::build() {
 
   // Units: state-value demons grouped by key, in order of first appearance;
   // each action-value demon alone.
-  std::map<std::string, std::size_t> group_of_key;
+  std::unordered_map<UnitKey, std::size_t, UnitKeyHash> group_of_key;
   std::vector<UnitBuild> builds;
   for (std::size_t d = 0; d < n_demons; ++d) {
     const DemonSpec& ds = spec.demons[d];
     if (ds.values == DemonSpec::Values::kState) {
-      const std::string key = group_key(ds, stage[d]);
+      UnitKey key = unit_key(ds, stage[d]);
       auto it = group_of_key.find(key);
       if (it != group_of_key.end()) {
         builds[it->second].demons.push_back(d);
         continue;
       }
-      group_of_key.emplace(key, builds.size());
+      group_of_key.emplace(std::move(key), builds.size());
     }
     UnitBuild ub;
     ub.spec = &spec;
@@ -465,6 +505,12 @@ bool Horde::behaviour(std::span<double> probs) const {
   const double* row = m.pi[m.cur].data() + m.spec.behaviour * m.n_actions;
   std::copy(row, row + m.n_actions, probs.begin());
   return true;
+}
+
+void Horde::policy(std::size_t p, std::span<double> probs) const {
+  const Impl& m = *impl_;
+  const double* row = m.pi[m.cur].data() + p * m.n_actions;
+  std::copy(row, row + m.n_actions, probs.begin());
 }
 
 const ReturnStats& Horde::return_stats(std::size_t k) const {

@@ -45,7 +45,7 @@
 // B_t b_back >= epsilon while a return is open, so no open product is near
 // underflow; after a termination the products are exactly 0 and the return is
 // exact. Nothing is carried from one window to the next except the ring, so
-// 10^6 or 10^9 steps behave alike (tests/horde/online_return_test.cc checks
+// 10^6 or 10^9 steps behave alike (tests/engine/online_return_test.cc checks
 // 10^6 steps at gamma 0.99 and 0.999 against long-double brute force).
 #include "horde/engine/online_return.h"
 

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -58,6 +59,34 @@ Status parallel_for(std::size_t n, std::size_t threads,
   work();
   for (std::thread& t : pool) t.join();
   return first;
+}
+
+Result<ProseReport> start_report(std::string_view experiment, const ExperimentOptions& options,
+                                 std::string title) {
+  Result<ReportTemplate> prose = ReportTemplate::load(fmt::format("{}.md", experiment));
+  if (!prose.ok()) return prose.status();
+  Result<Report> report = Report::create(options.out_dir, std::move(title));
+  if (!report.ok()) return report.status();
+  return ProseReport{std::move(report).value(), std::move(prose).value()};
+}
+
+TemplateValues demon_values(const DemonSpec& d, std::string_view horde_file,
+                            TemplateValues more) {
+  TemplateValues v = {{"demon", d.name},
+                      {"horde_file", std::string(horde_file)},
+                      {"gamma", d.gamma.text},
+                      {"lambda", d.lambda.value},
+                      {"learner", d.learner.algorithm},
+                      {"alpha", d.learner.params.alpha},
+                      {"alpha_h", d.learner.params.alpha_h}};
+  v.insert(v.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
+  return v;
+}
+
+TemplateValues wall_time_values(double wall, const ExperimentOptions& options) {
+  return {{"wall", wall},
+          {"threads", worker_threads(options)},
+          {"quick_note", std::string(options.quick ? " (quick mode)" : "")}};
 }
 
 void progress(const ExperimentOptions& options, std::string_view name, std::string_view line) {
@@ -116,6 +145,17 @@ void RunProgress::done() {
   if (done_ < total_ && now - last_ < period_) return;
   last_ = now;
   progress(options_, name_, fmt::format("{} {}/{} done", what_, done_, total_));
+}
+
+std::pair<double, double> abtd_psi(std::span<const double> pi, std::span<const double> b) {
+  double hi = 0.0, lo = std::numeric_limits<double>::infinity();
+  for (std::size_t a = 0; a < pi.size(); ++a) {
+    const double m = std::max(pi[a], b[a]);
+    if (m <= 0.0) continue;  // an action neither policy takes
+    hi = std::max(hi, m);
+    lo = std::min(lo, m);
+  }
+  return {1.0 / hi, 1.0 / lo};
 }
 
 double mean(std::span<const double> v) {

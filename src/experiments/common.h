@@ -1,5 +1,6 @@
 // What the experiments share: their shipped files, worker threads, progress
-// lines and the statistics the papers report.
+// lines, their reports' start and common values, and the statistics the
+// papers report.
 #ifndef HORDE_SRC_EXPERIMENTS_COMMON_H_
 #define HORDE_SRC_EXPERIMENTS_COMMON_H_
 
@@ -10,11 +11,14 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
+#include "experiments/report_template.h"
 #include "horde/experiments/experiment.h"
 #include "horde/experiments/sweep.h"
 #include "horde/questions/horde_spec.h"
+#include "horde/report/report.h"
 #include "horde/robots/robot.h"
 #include "horde/util/status.h"
 
@@ -35,6 +39,25 @@ std::size_t worker_threads(const ExperimentOptions& options);
 // failure (the rest still finish). fn must be safe to call concurrently.
 Status parallel_for(std::size_t n, std::size_t threads,
                     const std::function<Status(std::size_t)>& fn);
+
+// An experiment's report: DIR/report.md with its title, and its prose, the
+// template src/experiments/templates/EXPERIMENT.md.
+struct ProseReport {
+  Report report;
+  ReportTemplate prose;
+};
+Result<ProseReport> start_report(std::string_view experiment, const ExperimentOptions& options,
+                                 std::string title);
+
+// A demon's question and answer in a report's text: {{demon}}, {{horde_file}},
+// {{gamma}} (its expression), {{lambda}}, {{learner}}, {{alpha}} and
+// {{alpha_h}}, before `more`.
+TemplateValues demon_values(const DemonSpec& d, std::string_view horde_file,
+                            TemplateValues more);
+
+// The values of a report's "wall-time" section: {{wall}} (seconds),
+// {{threads}} and {{quick_note}} (" (quick mode)" in quick mode, else "").
+TemplateValues wall_time_values(double wall, const ExperimentOptions& options);
 
 // Prints "horde experiment NAME: line" on stderr when options.progress.
 void progress(const ExperimentOptions& options, std::string_view name, std::string_view line);
@@ -79,6 +102,11 @@ Result<SensorWiring> wire_sensors(std::string_view experiment, const HordeSpec& 
 // mirror cannot compute derived signals).
 Status check_features_read_sensors(std::string_view experiment, const HordeSpec& spec,
                                    const SensorWiring& wiring, std::size_t set);
+
+// ABTD's psi0 = 1 / max_{s,a} max(pi, b) and psi_max = 1 / min_{s,a}
+// max(pi, b) (docs/learners.md, after Mahmood et al. 2017) for policies that
+// do not depend on the state, over the actions either policy takes.
+std::pair<double, double> abtd_psi(std::span<const double> pi, std::span<const double> b);
 
 // Mean and standard error (sample sd / sqrt(n); 0 for n < 2).
 double mean(std::span<const double> v);

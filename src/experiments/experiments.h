@@ -1,5 +1,8 @@
-// The experiments and sweep tasks horde ships, one file each in
-// src/experiments/, listed by experiment.cc and sweep_tasks.cc.
+// The experiments and sweep tasks horde ships, listed by experiment.cc and
+// sweep_tasks.cc: a file each in src/experiments/ for the short ones, a folder
+// each, split by concern (data, learning, evaluation, report), for the thesis'
+// case studies, the Lego light seeker and the spinning demons. The prose of
+// every report is a Markdown template (templates/NAME.md, report_template.h).
 #ifndef HORDE_SRC_EXPERIMENTS_EXPERIMENTS_H_
 #define HORDE_SRC_EXPERIMENTS_EXPERIMENTS_H_
 

@@ -16,16 +16,15 @@
 // with learning off from the pen's centre, facing away from the light,
 // against the random behaviour for the same time, over seven pairs of runs.
 // The greedy policy is rebuilt from the demon's weights and a mirror of the
-// engine's feature set, as in horde_spinning_control.cc.
+// engine's feature set (action_values.h).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <initializer_list>
 #include <memory>
 #include <numbers>
 #include <optional>
-#include <random>
 #include <span>
 #include <string>
 #include <utility>
@@ -34,24 +33,22 @@
 
 #include <fmt/format.h>
 
+#include "experiments/horde_light_seeking.h"
+
+#include "experiments/action_values.h"
 #include "experiments/common.h"
 #include "experiments/experiments.h"
+#include "experiments/report_template.h"
 #include "horde/report/report.h"
 #include "horde/features/feature_set.h"
 #include "horde/engine/horde.h"
+#include "horde/run/runner.h"
 #include "horde/robots/robot.h"
+#include "horde/streams/stream.h"
+#include "horde/util/random.h"
 
 namespace horde::experiments {
 
-// Defined in horde_spinning_control.cc.
-void stacked_action_values(const FeatureSet& set, const std::vector<bool>& shared, SparseView x,
-                           std::span<const double> w, std::span<double> q);
-std::size_t greedy_action(std::span<const double> q);
-std::uint64_t derive_seed(std::uint64_t seed, std::initializer_list<std::uint64_t> where);
-std::size_t sample_action(std::span<const double> probs, std::mt19937_64& rng);
-
-// The heading (degrees, 0 = +x, counter-clockwise) that looks from (x, y)
-// directly away from a light at (light_x, light_y).
 double heading_away_from(double x, double y, double light_x, double light_y) {
   return std::atan2(y - light_y, x - light_x) * 180.0 / std::numbers::pi;
 }
@@ -132,12 +129,13 @@ Result<Setup> make_setup(std::uint64_t seed) {
   return s;
 }
 
-// The training set: the observations S_0 .. S_N (engine sensors) and the
-// actions A_0 .. A_{N-1} of one random walk, recorded once.
+// The training set: the observations S_0 .. S_N (engine sensors), the
+// actions A_0 .. A_{N-1} and b(A_t|S_t) of one random walk, recorded once.
 struct TrainingSet {
   std::size_t n_sensors = 0;
   std::vector<double> observations;  // ((N + 1) x n_sensors)
   std::vector<std::size_t> actions;  // (N)
+  std::vector<double> b;             // (N)
   std::span<const double> observation(std::size_t t) const {
     return std::span<const double>(observations).subspan(t * n_sensors, n_sensors);
   }
@@ -153,20 +151,80 @@ Result<TrainingSet> record(const Setup& s, std::size_t steps, std::uint64_t seed
   data.n_sensors = s.robot_sensor.size();
   data.observations.reserve((steps + 1) * data.n_sensors);
   data.actions.reserve(steps);
+  data.b.reserve(steps);
   std::vector<double> readings(robot.info().sensors.size()), observation(data.n_sensors),
       signals(s.spec.signals.size());
-  std::mt19937_64 rng(derive_seed(seed, {1}));
+  Random rng(derive_seed(seed, {1}));
   for (std::size_t t = 0;; ++t) {
     robot.observe(readings);
     s.fill(readings, observation, signals);
     data.observations.insert(data.observations.end(), observation.begin(), observation.end());
     if (t == steps) break;
-    const std::size_t a = sample_action(s.behaviour, rng);
+    const std::size_t a = rng.pick(s.behaviour);
     data.actions.push_back(a);
+    data.b.push_back(s.behaviour[a]);
     robot.step(a);
   }
   return data;
 }
+
+// The training set replayed as a stream: S_t with the recorded A_t and
+// b(A_t|S_t) (the last observation has none).
+class TrainingStream final : public Stream {
+ public:
+  TrainingStream(const TrainingSet& data, const HordeSpec& spec) : data_(data) {
+    info_.source = "the recorded random walk";
+    info_.robot = "critterbot";
+    for (std::size_t i : spec.sensor_signals()) info_.sensors.push_back(spec.signals[i].sensor);
+    info_.actions = spec.actions;
+    info_.time_step = spec.time_step;
+  }
+  const StreamInfo& info() const override { return info_; }
+  Result<bool> next(StreamStep& step) override {
+    if (t_ > data_.actions.size()) return false;
+    const std::span<const double> obs = data_.observation(t_);
+    std::copy(obs.begin(), obs.end(), step.sensors.begin());
+    step.time = static_cast<double>(t_) * info_.time_step;
+    step.has_action = t_ < data_.actions.size();
+    if (step.has_action) {
+      step.action = data_.actions[t_];
+      step.b = data_.b[t_];
+    }
+    ++t_;
+    return true;
+  }
+  Status act(std::size_t action, double /*b*/) override {
+    if (t_ <= data_.actions.size() && action != data_.actions[t_ - 1])
+      return Status::InvalidArgument(fmt::format("{}: step {} took action {}, recorded {}",
+                                                 info_.source, t_ - 1, action,
+                                                 data_.actions[t_ - 1]));
+    return Status::Ok();
+  }
+
+ private:
+  const TrainingSet& data_;
+  StreamInfo info_;
+  std::size_t t_ = 0;
+};
+
+// Feeds the mirror feature set the signals of every observation the engine
+// sees, so that its IHT hands out the engine's indices.
+class MirrorObserver final : public RunObserver {
+ public:
+  MirrorObserver(const Setup& s, FeatureSet* mirror)
+      : s_(s), mirror_(mirror), x_(mirror->make_vector()), signals_(s.spec.signals.size()) {}
+  Status on_step(const RunStep& step) override {
+    s_.signals_of(step.observation, signals_);
+    mirror_->compute(signals_, &x_);
+    return Status::Ok();
+  }
+
+ private:
+  const Setup& s_;
+  FeatureSet* mirror_;
+  SparseVector x_;
+  std::vector<double> signals_;
+};
 
 // What learning left after a pass: the mirror feature set and the weights.
 struct Snapshot {
@@ -186,20 +244,15 @@ Result<std::vector<Snapshot>> learn(const Setup& s, const TrainingSet& data, std
   Result<FeatureSet> mirror_made = FeatureSet::create(s.spec.feature_sets[s.feature_set].config);
   if (!mirror_made.ok()) return mirror_made.status();
   FeatureSet mirror = std::move(mirror_made).value();
-  SparseVector x = mirror.make_vector();
-  std::vector<double> signals(s.spec.signals.size()), probs(s.spec.actions.size());
+  MirrorObserver observer(s, &mirror);
+  Result<std::unique_ptr<Runner>> runner = Runner::create(horde, {});
+  if (!runner.ok()) return runner.status();
+  runner.value()->add_observer(&observer);
   std::vector<Snapshot> snapshots;
   for (std::size_t pass = 1; pass <= passes; ++pass) {
-    for (std::size_t t = 0; t <= data.actions.size(); ++t) {
-      const std::span<const double> obs = data.observation(t);
-      horde.observe(obs);
-      s.signals_of(obs, signals);
-      mirror.compute(signals, &x);  // the IHT sees what the engine's sees
-      if (t == data.actions.size()) break;
-      horde.behaviour(probs);
-      horde.act(data.actions[t], probs[data.actions[t]]);
-    }
-    horde.break_trajectory();
+    // A second run of the runner starts a new trajectory.
+    TrainingStream stream(data, s.spec);
+    if (Result<RunSummary> run = runner.value()->run(stream); !run.ok()) return run.status();
     if (horde.frozen(0))
       return Status::Diverged(fmt::format("{}: the demon diverged in pass {}", kName, pass));
     snapshots.push_back({pass, mirror, horde.weights(0)});
@@ -224,11 +277,18 @@ Result<std::vector<double>> test_run(const Setup& s, const Snapshot* snapshot, s
   Robot& robot = *made.value();
   robot.reset(seed);  // from the start pose the settings give
   std::vector<double> readings(robot.info().sensors.size()), observation(s.robot_sensor.size()),
-      signals(s.spec.signals.size()), q(s.spec.actions.size()), light;
+      signals(s.spec.signals.size()), light;
   std::optional<FeatureSet> features;
-  if (snapshot) features.emplace(snapshot->features);
+  std::optional<ActionValues> values;
+  if (snapshot) {
+    features.emplace(snapshot->features);
+    Result<ActionValues> q = ActionValues::create(
+        *features, s.spec.feature_sets[s.feature_set].shared, s.spec.actions.size());
+    if (!q.ok()) return q.status();
+    values.emplace(std::move(q).value());
+  }
   SparseVector x(features ? features->max_active() : 0);
-  std::mt19937_64 rng(derive_seed(seed, {2}));
+  Random rng(derive_seed(seed, {2}));
   for (std::size_t t = 0;; ++t) {
     robot.observe(readings);
     light.push_back(readings[s.light]);
@@ -237,11 +297,9 @@ Result<std::vector<double>> test_run(const Setup& s, const Snapshot* snapshot, s
     if (snapshot) {
       s.fill(readings, observation, signals);
       features->compute(signals, &x);
-      stacked_action_values(*features, s.spec.feature_sets[s.feature_set].shared, x.view(),
-                            snapshot->w, q);
-      a = greedy_action(q);
+      a = values->greedy(x.view(), snapshot->w);
     } else {
-      a = sample_action(s.behaviour, rng);
+      a = rng.pick(s.behaviour);
     }
     robot.step(a);
   }
@@ -293,9 +351,11 @@ double final_mean(const std::vector<std::vector<double>>& runs, std::size_t last
 
 Status write_report(const Setup& s, const Plan& plan, const std::vector<Curves>& curves,
                     const ExperimentResult& result, const ExperimentOptions& options) {
-  Result<Report> made = Report::create(options.out_dir, "Horde: off-policy learning of light seeking");
+  Result<ProseReport> made =
+      start_report(kName, options, "Horde: off-policy learning of light seeking");
   if (!made.ok()) return made.status();
-  Report& report = made.value();
+  Report& report = made.value().report;
+  const ReportTemplate& prose = made.value().prose;
   Table per_step({"pass", "step", "learned_mean", "learned_se", "random_mean", "random_se"});
   Table runs({"pass", "policy", "pair", "step", "light"});
   for (std::size_t p = 0; p < curves.size(); ++p) {
@@ -321,34 +381,22 @@ Status write_report(const Setup& s, const Plan& plan, const std::vector<Curves>&
     if (Status st = report.write_csv(file, *table); !st.ok()) return st;
 
   report.heading("What the paper did");
-  report.text(
-      "Sutton et al. (2011), section 5.3: a control demon with pi = greedy(q), gamma = 0.9, "
-      "z = 0 and r = a scaled reading of the front light sensor, over 32 individual tilings of "
-      "each of the four light sensors (8 tiles each) and a bias: 27,675 features, 129 active. "
-      "The behaviour picked one of the 27 actions {+10, -10, 0}^3 (wheel velocities) at random "
-      "every 500 ms; a training set of 61,200 steps (8.5 hours) was collected with a bright "
-      "light near floor level on one side of the pen, and the demon trained off-line and "
-      "off-policy in two passes over it. Then the robot was placed in the middle of the pen "
-      "facing away from the light and given to the demon's policy. **Finding** (figure 6): "
-      "the robot typically turned at once and drove to the light, while the random behaviour "
-      "wandered over the pen; the light readings averaged over seven pairs of runs were much "
-      "higher under the learned policy. The paper gives no numbers, no lambda or step sizes "
-      "for this demon and not the length of a test run.");
+  if (Status st = prose.append(report, "what-the-paper-did"); !st.ok()) return st;
   report.heading("What we did");
-  report.text(fmt::format(
-      "The simulated Critterbot (docs/robots/critterbot.md) with its `wheels27` actions at "
-      "0.5 s; the lamp at ({}, {}) against the south wall. `examples/hordes/light_seeking.toml` "
-      "holds the question and features (Greedy-GQ(lambda) with the file's lambda and step "
-      "sizes). One random walk of {} steps from the centre, recorded in memory once, replayed "
-      "through the engine {} time(s) (a trajectory break between passes). Test: from (0, 0) "
-      "facing {:.1f} degrees (straight away from the lamp), {} steps ({} s) under the greedy "
-      "policy with learning off, against the random behaviour for the same steps, {} pairs of "
-      "runs (a pair shares its noise seed). *final* is the mean {} reading over the last {} "
-      "steps of the runs. The greedy policy is rebuilt from the demon's weights and a mirror "
-      "of the engine's feature set.",
-      kLampX, kLampY, plan.training_steps, plan.passes, heading_away_from(0, 0, kLampX, kLampY),
-      plan.test_steps, static_cast<double>(plan.test_steps) * s.spec.time_step, plan.pairs,
-      s.light_name, plan.final_steps));
+  if (Status st = prose.append(
+          report, "what-we-did",
+          {{"lamp_x", kLampX},
+           {"lamp_y", kLampY},
+           {"training_steps", plan.training_steps},
+           {"passes", plan.passes},
+           {"heading", heading_away_from(0, 0, kLampX, kLampY)},
+           {"test_steps", plan.test_steps},
+           {"test_seconds", static_cast<double>(plan.test_steps) * s.spec.time_step},
+           {"pairs", plan.pairs},
+           {"light", s.light_name},
+           {"final_steps", plan.final_steps}});
+      !st.ok())
+    return st;
   report.heading("Results");
   report.table(numbers);
   report.plot({.file = "light_per_step.png",
@@ -363,13 +411,11 @@ Status write_report(const Setup& s, const Plan& plan, const std::vector<Curves>&
                            .where = {fmt::format("pass={}", plan.passes)}}},
                .caption = "Mean +- standard error over the pairs of runs."});
   report.heading("Simplifications");
-  report.text(
-      "One lamp and a constant ambient level, no daylight, shadows or reflections; the light "
-      "sensors are a cosine-over-distance-squared model that saturates near the lamp. The "
-      "paper's test length is not given; we chose 20 s. The step sizes and lambda are the "
-      "horde file's (the paper gives none).");
-  report.text(fmt::format("Wall time: {:.1f} s with {} threads.", result.wall_seconds,
-                          worker_threads(options)));
+  if (Status st = prose.append(report, "simplifications"); !st.ok()) return st;
+  if (Status st = prose.append(report, "wall-time",
+                               {{"wall", result.wall_seconds}, {"threads", worker_threads(options)}});
+      !st.ok())
+    return st;
   return report.finish(options.plots);
 }
 

@@ -20,33 +20,25 @@
 #include <mutex>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "experiments/horde_time_to_obstacle.h"
+
 #include "experiments/common.h"
 #include "experiments/experiments.h"
+#include "experiments/report_template.h"
 #include "horde/report/report.h"
 #include "horde/engine/horde.h"
+#include "horde/run/runner.h"
 #include "horde/robots/robot.h"
+#include "horde/streams/robot_stream.h"
 
 namespace horde::experiments {
 
-// Exposed for tests/experiments/horde_time_to_obstacle_test.cc, which
-// declares them again.
 namespace time_to_obstacle {
-
-// The behaviour's timer (our design; the paper says only that it "cycled
-// between three actions: driving forward, reverse, and resting"): 70 steps
-// (2.1 s) forward, long enough to reach the wall from where reversing left
-// the robot and to push against it for a while; 50 steps (1.5 s) reverse,
-// about 0.45 m back, where the front IR reads about 40; 20 steps (0.6 s)
-// rest, so that every approach starts from standstill. Phase 0 is forward,
-// 1 reverse, 2 rest.
-inline constexpr std::uint64_t kForwardSteps = 70;
-inline constexpr std::uint64_t kReverseSteps = 50;
-inline constexpr std::uint64_t kRestSteps = 20;
-inline constexpr std::uint64_t kCycleSteps = kForwardSteps + kReverseSteps + kRestSteps;
 
 int cycle_phase(std::uint64_t t) {
   const std::uint64_t k = t % kCycleSteps;
@@ -54,10 +46,6 @@ int cycle_phase(std::uint64_t t) {
   return k < kForwardSteps + kReverseSteps ? 1 : 2;
 }
 
-// For every approach (a maximal run of steps whose action is `forward`), the
-// first step of it whose reading lies in [lo, hi), or -1 when the approach
-// skipped the region (the noisy reading can jump over a 10-wide region).
-// REQUIRES: ir0.size() == actions.size().
 std::vector<std::int64_t> region_entries(std::span<const double> ir0,
                                          std::span<const int> actions, int forward, double lo,
                                          double hi) {
@@ -110,30 +98,51 @@ struct RunTrace {
   std::vector<double> ret;         // (steps) G_t of the target policy, NaN when unknown
 };
 
-// Keeps the returns that the engine's online check counted (the behaviour
-// drove forward all the way: weight 1).
-class TraceSink final : public ReturnSink {
+// The timer (b(A_t|S_t) = 1, so rho_t = pi(A_t|S_t) is 1 on forward steps
+// and 0 on the others), and the horde's action index of each of its phases.
+class Timer final : public Behaviour {
  public:
-  explicit TraceSink(RunTrace* trace) : trace_(trace) {}
-  void on_return(const CompletedReturn& r) override {
-    if (r.weight > 0.0 && r.t < trace_->ret.size()) trace_->ret[r.t] = r.ret;
+  explicit Timer(std::vector<std::size_t> phase_action) : phase_action_(std::move(phase_action)) {}
+  ActionChoice choose(const Horde& /*horde*/, std::uint64_t t) override {
+    return {.action = phase_action_[static_cast<std::size_t>(cycle_phase(t))], .b = 1.0};
   }
 
  private:
-  RunTrace* trace_;
+  std::vector<std::size_t> phase_action_;  // forward, reverse, rest
 };
 
-// The horde's action index of each phase of the timer.
-Result<std::vector<int>> phase_actions(const HordeSpec& spec, const Robot& robot) {
+Result<std::vector<std::size_t>> phase_actions(const HordeSpec& spec, const Robot& robot) {
   if (spec.actions != robot.action_set().actions)
     return Status::InvalidArgument(fmt::format(
         "{}: the actions must be the critterbot's \"drive\" set (forward, reverse, rest)",
         kHordeFile));
-  std::vector<int> out;
-  for (const char* name : {"forward", "reverse", "rest"})
-    out.push_back(static_cast<int>(spec.find_action(name)));
+  std::vector<std::size_t> out;
+  for (const char* name : {"forward", "reverse", "rest"}) out.push_back(spec.find_action(name));
   return out;
 }
+
+// Records each step's front IR reading, action and prediction, and the
+// returns that the engine's online check counted (the behaviour drove
+// forward all the way: weight 1).
+class TraceObserver final : public RunObserver {
+ public:
+  TraceObserver(RunTrace* trace, std::size_t ir_obs) : trace_(trace), ir_obs_(ir_obs) {}
+  bool wants_returns() const override { return true; }
+  void on_return(const CompletedReturn& r) override {
+    if (r.weight > 0.0 && r.t < trace_->ret.size()) trace_->ret[r.t] = r.ret;
+  }
+  Status on_step(const RunStep& step) override {
+    if (step.t >= trace_->ir0.size()) return Status::Ok();
+    trace_->ir0[step.t] = step.observation[ir_obs_];
+    trace_->actions[step.t] = static_cast<int>(step.action);
+    trace_->prediction[step.t] = step.horde->predictions()[0];
+    return Status::Ok();
+  }
+
+ private:
+  RunTrace* trace_;
+  std::size_t ir_obs_;  // ir0's place in the horde's observation
+};
 
 // One run: the robot 0.5 m from the east wall's... centre line facing it, the
 // timer's behaviour, the horde learning live.
@@ -145,9 +154,7 @@ Result<RunTrace> simulate(const HordeSpec& spec, std::uint64_t seed, std::uint64
   if (!robot.ok()) return robot.status();
   Result<std::unique_ptr<Horde>> horde = Horde::create(spec);
   if (!horde.ok()) return horde.status();
-  Result<SensorWiring> map = wire_sensors(kName, spec, robot.value()->info());
-  if (!map.ok()) return map.status();
-  Result<std::vector<int>> phase = phase_actions(spec, *robot.value());
+  Result<std::vector<std::size_t>> phase = phase_actions(spec, *robot.value());
   if (!phase.ok()) return phase.status();
   const std::size_t ir = spec.find_signal("ir0");
   if (ir == kNone || spec.signals[ir].derived())
@@ -163,24 +170,14 @@ Result<RunTrace> simulate(const HordeSpec& spec, std::uint64_t seed, std::uint64
   trace.actions.assign(steps, -1);
   trace.prediction.assign(steps, kNaN);
   trace.ret.assign(steps, kNaN);
-  TraceSink sink(&trace);
-  Robot& r = *robot.value();
-  Horde& h = *horde.value();
-  std::vector<double> readings(r.info().sensors.size());
-  std::vector<double> obs(h.sensors().size());
-  for (std::uint64_t t = 0; t < steps; ++t) {
-    r.observe(readings);
-    for (std::size_t k = 0; k < obs.size(); ++k) obs[k] = readings[map.value().robot_sensor[k]];
-    h.observe(obs, &sink);
-    // The timer decides alone: b(A_t|S_t) = 1, so rho_t = pi(A_t|S_t) is 1
-    // on forward steps and 0 on the others.
-    const int a = phase.value()[static_cast<std::size_t>(cycle_phase(t))];
-    h.act(static_cast<std::size_t>(a), 1.0);
-    trace.ir0[t] = obs[ir_obs];
-    trace.actions[t] = a;
-    trace.prediction[t] = h.predictions()[0];
-    r.step(static_cast<std::size_t>(a));
-  }
+  Timer timer(std::move(phase).value());
+  TraceObserver observer(&trace, ir_obs);
+  Result<std::unique_ptr<Runner>> runner =
+      Runner::create(*horde.value(), {.steps = steps, .behaviour = &timer});
+  if (!runner.ok()) return runner.status();
+  runner.value()->add_observer(&observer);
+  RobotStream stream(std::move(robot).value(), {.seed = seed});
+  if (Result<RunSummary> run = runner.value()->run(stream); !run.ok()) return run.status();
   return trace;
 }
 
@@ -241,9 +238,10 @@ std::string region_label(double lo) { return fmt::format("{:.0f}-{:.0f}", lo, lo
 Status write_report(const ExperimentOptions& options, const Shape& shape, const HordeSpec& spec,
                     const std::vector<std::vector<RegionResult>>& results,
                     ExperimentResult* out, double wall) {
-  Result<Report> created = Report::create(options.out_dir, "Time to obstacle (Horde, figure 2)");
-  if (!created.ok()) return created.status();
-  Report& report = created.value();
+  Result<ProseReport> made = start_report(kName, options, "Time to obstacle (Horde, figure 2)");
+  if (!made.ok()) return made.status();
+  Report& report = made.value().report;
+  const ReportTemplate& prose = made.value().prose;
   const DemonSpec& d = spec.demons[0];
 
   Table visits({"run", "visit", "region", "step", "prediction", "return", "abs_error"});
@@ -277,37 +275,24 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
   if (Status s = report.write_csv("summary.csv", summary); !s.ok()) return s;
 
   report.heading("What the paper did and found");
-  report.text(fmt::format(
-      "Section 5.1 and figure 2 of Sutton et al. (2011): one prediction demon asks \"how much "
-      "time do I have before hitting an obstacle?\": pi(s, FORWARD) = 1, r = 1, z = 0, gamma = 0 "
-      "once the front IR proximity reading is over a fixed threshold, else 1. Answer: GQ(lambda) "
-      "with lambda = 0.4, alpha_theta = 0.3, alpha_w = 0.00001, over a single tiling of 26 "
-      "regions of the front IR sensor; 30 ms steps; the behaviour cycled between driving "
-      "forward, reverse and resting (the slides: about 25 minutes of experience). Figure 2 plots, "
-      "for the regions IR = 190-199, 210-219 and 230-239, the prediction on each step spent in "
-      "the region against the actual return from that step: the demon \"learned to accurately "
-      "predict the return (time steps to impact) for each range of its sensors\". The paper "
-      "gives no error numbers."));
+  if (Status s = prose.append(report, "what-the-paper-did"); !s.ok()) return s;
   report.heading("What we did");
-  report.text(fmt::format(
-      "The simulated Critterbot (docs/robots/critterbot.md, action set `drive`, {} s steps) "
-      "starts 0.53 m from the east wall of its pen, facing it. The behaviour is a timer: "
-      "{} steps forward (it reaches the wall and pushes against it), {} steps reverse (about "
-      "0.45 m back) and {} steps rest, repeated; b(A_t|S_t) = 1, so rho_t is 1 on forward steps "
-      "and 0 otherwise. The demon is `{}` of the shipped horde file `{}`: gamma = `{}`, "
-      "lambda = {}, {} with alpha = {} and alpha_h = {}, 26 tiles of [0, 260) (one tile per "
-      "10 readings, so the paper's regions are whole tiles; the 26th, 250-255, is beyond the "
-      "threshold). It learns live through the Horde engine (observe / act / predictions); the "
-      "actual return from every step is the engine's online return, counted only when the "
-      "behaviour drove forward until the threshold. A visit is an approach: for each region, "
-      "the step it was first entered. {} runs of {} steps ({:.0f} minutes of experience), seeds "
-      "{}..{}, in parallel. \"First visits\" is the mean |prediction - return| over each run's "
-      "first {} visits, \"last visits\" over its last {}, averaged over runs.",
-      spec.time_step, kForwardSteps, kReverseSteps, kRestSteps, d.name, kHordeFile,
-      d.gamma.text, d.lambda.value, d.learner.algorithm, d.learner.params.alpha,
-      d.learner.params.alpha_h, shape.runs, shape.steps,
-      static_cast<double>(shape.steps) * spec.time_step / 60.0, options.seed,
-      options.seed + shape.runs - 1, shape.early_visits, shape.late_visits));
+  if (Status s = prose.append(
+          report, "what-we-did",
+          demon_values(d, kHordeFile,
+                       {{"time_step", spec.time_step},
+                        {"forward_steps", kForwardSteps},
+                        {"reverse_steps", kReverseSteps},
+                        {"rest_steps", kRestSteps},
+                        {"runs", shape.runs},
+                        {"steps", shape.steps},
+                        {"minutes", static_cast<double>(shape.steps) * spec.time_step / 60.0},
+                        {"first_seed", options.seed},
+                        {"last_seed", options.seed + shape.runs - 1},
+                        {"early_visits", shape.early_visits},
+                        {"late_visits", shape.late_visits}}));
+      !s.ok())
+    return s;
   report.heading("Our figure");
   std::vector<PlotSeries> series;
   for (double lo : kRegions) {
@@ -327,24 +312,19 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
                           "(line) against the actual return from that step (points)."});
   report.heading("Our numbers");
   report.table(summary);
-  report.text(fmt::format(
-      "The error falls from {:.2f} / {:.2f} / {:.2f} steps over the first visits to {:.2f} / "
-      "{:.2f} / {:.2f} over the last (regions 190, 210, 230): the prediction converges to the "
-      "return in each region, as in figure 2. The returns are almost the same on every visit "
-      "(the robot approaches at the same speed each time; only the IR noise moves the entry "
-      "step), so what is left is the spread of the return within a 10-wide region.",
-      out->number("abs_error_first_visits_190"), out->number("abs_error_first_visits_210"),
-      out->number("abs_error_first_visits_230"), out->number("abs_error_last_visits_190"),
-      out->number("abs_error_last_visits_210"), out->number("abs_error_last_visits_230")));
+  if (Status s = prose.append(report, "our-numbers",
+                              {{"first_190", out->number("abs_error_first_visits_190")},
+                               {"first_210", out->number("abs_error_first_visits_210")},
+                               {"first_230", out->number("abs_error_first_visits_230")},
+                               {"last_190", out->number("abs_error_last_visits_190")},
+                               {"last_210", out->number("abs_error_last_visits_210")},
+                               {"last_230", out->number("abs_error_last_visits_230")}});
+      !s.ok())
+    return s;
   report.heading("Simplifications");
-  report.text(
-      "The paper's threshold and cycle timing are not given: we chose the threshold 250 (about "
-      "5 cm from the wall, the last tile) so that all three regions lie before it, and the "
-      "timer above. The simulated robot approaches at the same speed every time and its IR "
-      "sensor is one noisy ray (sd 2), so the returns vary less from visit to visit than the "
-      "real robot's. Every visit and every number is in visits.csv and summary.csv.");
-  report.text(fmt::format("Wall time: {:.1f} s with {} threads{}.", wall, worker_threads(options),
-                          options.quick ? " (quick mode)" : ""));
+  if (Status s = prose.append(report, "simplifications"); !s.ok()) return s;
+  if (Status s = prose.append(report, "wall-time", wall_time_values(wall, options)); !s.ok())
+    return s;
   return report.finish(options.plots);
 }
 

@@ -19,42 +19,34 @@
 #include <mutex>
 #include <span>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "experiments/horde_time_to_stop.h"
+
 #include "experiments/common.h"
 #include "experiments/experiments.h"
+#include "experiments/report_template.h"
 #include "horde/report/report.h"
 #include "horde/engine/horde.h"
+#include "horde/run/runner.h"
 #include "horde/robots/robot.h"
+#include "horde/streams/robot_stream.h"
 
 namespace horde::experiments {
 
-// Exposed for tests/experiments/horde_time_to_stop_test.cc, which declares
-// them again.
 namespace time_to_stop {
 
-// The behaviour of the slides ("Drive 2 seconds; Brake 2 seconds; repeat"):
-// 67 steps of 30 ms spinning, then 67 resting. The longest stop, on wood
-// (1.56 s = 52 steps), ends inside the rest, so every return is observed.
-inline constexpr std::uint64_t kSpinSteps = 67;
-inline constexpr std::uint64_t kRestSteps = 67;
-
-// Whether step t of the timer rests (true) or spins (false).
 bool resting(std::uint64_t t) { return t % (kSpinSteps + kRestSteps) >= kSpinSteps; }
 
-// The surface of visit v (1-based) when the floor changes after visits
-// `first_switch` and `second_switch`: 0 carpet, 1 air, 2 wood (the paper's
-// order: "from stopping on carpet, to stopping when suspended in the air, to
-// stopping on a wood floor").
 int surface_of_visit(std::size_t v, std::size_t first_switch, std::size_t second_switch) {
   if (v <= first_switch) return 0;
   return v <= second_switch ? 1 : 2;
 }
 
-// The mean |prediction - return| over visits [from, to) (NaN when empty).
 double mean_abs_error(std::span<const double> prediction, std::span<const double> ret,
                       std::size_t from, std::size_t to) {
   double sum = 0.0;
@@ -104,16 +96,65 @@ struct RunVisits {
   std::vector<int> surface;
 };
 
-// Collects the engine's counted returns (the whole return lay inside a rest).
-class ReturnsByStep final : public ReturnSink {
+// The timer: spin, then rest (b = 1: it decides alone).
+class Timer final : public Behaviour {
  public:
-  explicit ReturnsByStep(std::vector<double>* ret) : ret_(ret) {}
-  void on_return(const CompletedReturn& r) override {
-    if (r.weight > 0.0 && r.t < ret_->size()) (*ret_)[r.t] = r.ret;
+  Timer(std::size_t spin, std::size_t stop) : spin_(spin), stop_(stop) {}
+  ActionChoice choose(const Horde& /*horde*/, std::uint64_t t) override {
+    return {.action = resting(t) ? stop_ : spin_, .b = 1.0};
   }
 
  private:
-  std::vector<double>* ret_;
+  std::size_t spin_, stop_;
+};
+
+// Records each visit's first rest step and the engine's counted returns (the
+// whole return lay inside a rest), and changes the floor between cycles as
+// the schedule says.
+class VisitObserver final : public RunObserver {
+ public:
+  VisitObserver(const Shape& shape, Robot& robot, std::size_t wheel_obs, std::uint64_t steps,
+                RunVisits* out)
+      : shape_(shape), robot_(robot), wheel_obs_(wheel_obs), ret_by_step_(steps, kNaN), out_(out) {}
+
+  bool wants_returns() const override { return true; }
+  void on_return(const CompletedReturn& r) override {
+    if (r.weight > 0.0 && r.t < ret_by_step_.size()) ret_by_step_[r.t] = r.ret;
+  }
+  Status on_step(const RunStep& step) override {
+    const std::uint64_t t = step.t;
+    if (resting(t) && !resting(t - 1)) {
+      onset_.push_back(t);
+      out_->prediction.push_back(step.horde->predictions()[0]);
+      out_->prediction_td.push_back(step.horde->predictions()[1]);
+      out_->speed.push_back(step.observation[wheel_obs_]);
+      out_->surface.push_back(surface_);
+    }
+    // Before the next cycle's first observation: the floor of the visit
+    // that its rest will be.
+    if ((t + 1) % (kSpinSteps + kRestSteps) == 0) {
+      const std::size_t v = static_cast<std::size_t>((t + 1) / (kSpinSteps + kRestSteps)) + 1;
+      const int s = surface_of_visit(v, shape_.first_switch, shape_.second_switch);
+      if (s != surface_) {
+        if (Status st = robot_.set("floor", kSurfaces[s]); !st.ok()) return st;
+        surface_ = s;
+      }
+    }
+    return Status::Ok();
+  }
+  // The returns of the visits' first rest steps, once the run is over.
+  void finish() {
+    for (std::uint64_t t : onset_) out_->ret.push_back(ret_by_step_[t]);
+  }
+
+ private:
+  const Shape& shape_;
+  Robot& robot_;
+  std::size_t wheel_obs_;  // wheel0_velocity's place in the horde's observation
+  std::vector<double> ret_by_step_;
+  std::vector<std::uint64_t> onset_;  // the first rest step of each visit
+  RunVisits* out_;
+  int surface_ = 0;
 };
 
 // One run: spin and rest on the timer, the floor switched after the
@@ -122,16 +163,11 @@ Result<RunVisits> simulate(const HordeSpec& spec, std::uint64_t seed, const Shap
   RobotOptions ro{.seed = seed, .time_step = spec.time_step, .action_set = "spin"};
   Result<std::unique_ptr<Robot>> robot = make_robot("critterbot", ro);
   if (!robot.ok()) return robot.status();
-  Robot& r = *robot.value();
-  if (spec.actions != r.action_set().actions)
+  if (spec.actions != robot.value()->action_set().actions)
     return Status::InvalidArgument(fmt::format(
         "{}: the actions must be the critterbot's \"spin\" set (spin, stop)", kHordeFile));
   Result<std::unique_ptr<Horde>> horde = Horde::create(spec);
   if (!horde.ok()) return horde.status();
-  Horde& h = *horde.value();
-  Result<SensorWiring> map = wire_sensors(kName, spec, r.info());
-  if (!map.ok()) return map.status();
-  const std::size_t spin = spec.find_action("spin"), stop = spec.find_action("stop");
   const std::size_t wheel = spec.find_signal("wheel0_velocity");
   std::size_t wheel_obs = kNone;  // its place in the horde's observation
   const std::vector<std::size_t> sensors = spec.sensor_signals();
@@ -142,39 +178,16 @@ Result<RunVisits> simulate(const HordeSpec& spec, std::uint64_t seed, const Shap
         fmt::format("{}: no sensor signal \"wheel0_velocity\"", kHordeFile));
 
   const std::uint64_t steps = shape.visits * (kSpinSteps + kRestSteps);
-  std::vector<double> ret_by_step(steps, kNaN);
-  ReturnsByStep sink(&ret_by_step);
+  Timer timer(spec.find_action("spin"), spec.find_action("stop"));
+  Result<std::unique_ptr<Runner>> runner =
+      Runner::create(*horde.value(), {.steps = steps, .behaviour = &timer});
+  if (!runner.ok()) return runner.status();
   RunVisits out;
-  std::vector<std::uint64_t> onset;  // the first rest step of each visit
-  std::vector<double> readings(r.info().sensors.size());
-  std::vector<double> obs(h.sensors().size());
-  int surface = 0;
-  for (std::uint64_t t = 0; t < steps; ++t) {
-    const bool rest = resting(t);
-    if (t % (kSpinSteps + kRestSteps) == 0) {
-      // A new cycle: the floor of the visit that its rest will be.
-      const std::size_t v = static_cast<std::size_t>(t / (kSpinSteps + kRestSteps)) + 1;
-      const int s = surface_of_visit(v, shape.first_switch, shape.second_switch);
-      if (s != surface) {
-        if (Status st = r.set("floor", kSurfaces[s]); !st.ok()) return st;
-        surface = s;
-      }
-    }
-    r.observe(readings);
-    for (std::size_t k = 0; k < obs.size(); ++k) obs[k] = readings[map.value().robot_sensor[k]];
-    h.observe(obs, &sink);
-    const std::size_t a = rest ? stop : spin;
-    h.act(a, 1.0);  // the timer decides alone: b = 1
-    if (rest && !resting(t - 1)) {
-      onset.push_back(t);
-      out.prediction.push_back(h.predictions()[0]);
-      out.prediction_td.push_back(h.predictions()[1]);
-      out.speed.push_back(obs[wheel_obs]);
-      out.surface.push_back(surface);
-    }
-    r.step(a);
-  }
-  for (std::uint64_t t : onset) out.ret.push_back(ret_by_step[t]);
+  RobotStream stream(std::move(robot).value(), {.seed = seed});
+  VisitObserver observer(shape, stream.robot(), wheel_obs, steps, &out);
+  runner.value()->add_observer(&observer);
+  if (Result<RunSummary> run = runner.value()->run(stream); !run.ok()) return run.status();
+  observer.finish();
   return out;
 }
 
@@ -222,9 +235,10 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
                     const std::vector<RunVisits>& runs,
                     const std::vector<std::vector<SurfaceResult>>& results,
                     ExperimentResult* out, double wall) {
-  Result<Report> created = Report::create(options.out_dir, "Time to stop (Horde, figure 3)");
-  if (!created.ok()) return created.status();
-  Report& report = created.value();
+  Result<ProseReport> made = start_report(kName, options, "Time to stop (Horde, figure 3)");
+  if (!made.ok()) return made.status();
+  Report& report = made.value().report;
+  const ReportTemplate& prose = made.value().prose;
   const DemonSpec& d = spec.demons[0];
   const FeatureComponentConfig& c0 = spec.feature_sets[d.feature_set].config.components[0];
   if (!std::holds_alternative<TileCoderConfig>(c0) ||
@@ -271,39 +285,29 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
   if (Status s = report.write_csv("summary.csv", summary); !s.ok()) return s;
 
   report.heading("What the paper did and found");
-  report.text(
-      "Section 5.1 and figure 3 of Sutton et al. (2011): one prediction demon asks \"how much "
-      "time do I need to stop?\": pi(s, STOP) = 1, r = 1, z = 0, gamma = 0 once the wheel's "
-      "velocity sensor is below a fixed threshold, else 1. Answer: GQ(lambda) with lambda = 0.1, "
-      "alpha_theta = 0.1, alpha_w = 0.001, over a single tiling of eight regions of the wheel's "
-      "velocity; 30 ms steps; the behaviour alternated at fixed intervals between spinning at "
-      "full speed and resting (the slides: drive 2 s, brake 2 s, about 35 minutes). The floor "
-      "was changed after visits 338 and 534, from carpet to the robot suspended in the air to "
-      "wood. Figure 3 plots the prediction on visits to a region of high velocity while "
-      "stopping against the actual return: the demon \"learned to correctly predict the return "
-      "(time steps to stopping) on carpet, then adapted its prediction when the environment "
-      "changed to air and then to wood flooring\". The paper gives no error numbers.");
+  if (Status s = prose.append(report, "what-the-paper-did"); !s.ok()) return s;
   report.heading("What we did");
-  report.text(fmt::format(
-      "The simulated Critterbot (docs/robots/critterbot.md, action set `spin`, {} s steps) "
-      "spins for {} steps and rests for {} (2 s each), b = 1. Its `floor` setting is carpet for "
-      "visits 1-{}, air for {}-{} and wood for {}-{} ({} visits in all: the paper's switches, our "
-      "total). A visit is a rest: its first step, from full spinning speed. The demon is `{}` of "
-      "`{}`: gamma = `{}`, lambda = {}, {} with alpha = {} and alpha_h = {}, over {} tiles of "
-      "wheel0_velocity in [{}, {}) ({} rad/s each, edges at the threshold 0.5 and at 8 rad/s, "
-      "so that the stopped wheel has a region of its own and every surface's spinning speed, "
-      "8.6 to 9.9 rad/s, lies in one region, figure 3's \"region of high velocity\"). It "
-      "learns live through the Horde engine; the return is the engine's online return. {} runs, "
-      "seeds {}..{}, in parallel; the numbers are means over runs. \"After a switch\" is the mean "
-      "|prediction - return| over the first {} visits on the new surface, \"before the next\" "
-      "over the last {} on it.",
-      spec.time_step, kSpinSteps, kRestSteps, shape.first_switch, shape.first_switch + 1,
-      shape.second_switch, shape.second_switch + 1, shape.visits, shape.visits, d.name,
-      kHordeFile, d.gamma.text, d.lambda.value, d.learner.algorithm, d.learner.params.alpha,
-      d.learner.params.alpha_h, tiles.tiles, tiles.min, tiles.max,
-      (tiles.max - tiles.min) / tiles.tiles, shape.runs, options.seed,
-      options.seed + shape.runs - 1,
-      shape.window, shape.window));
+  if (Status s = prose.append(
+          report, "what-we-did",
+          demon_values(d, kHordeFile,
+                       {{"time_step", spec.time_step},
+                        {"spin_steps", kSpinSteps},
+                        {"rest_steps", kRestSteps},
+                        {"first_switch", shape.first_switch},
+                        {"air_from", shape.first_switch + 1},
+                        {"second_switch", shape.second_switch},
+                        {"wood_from", shape.second_switch + 1},
+                        {"visits", shape.visits},
+                        {"tiles", static_cast<std::int64_t>(tiles.tiles)},
+                        {"tiles_min", tiles.min},
+                        {"tiles_max", tiles.max},
+                        {"tile_width", (tiles.max - tiles.min) / tiles.tiles},
+                        {"runs", shape.runs},
+                        {"first_seed", options.seed},
+                        {"last_seed", options.seed + shape.runs - 1},
+                        {"window", shape.window}}));
+      !s.ok())
+    return s;
   report.heading("Our figure");
   report.plot({.file = "time_to_stop.png",
                .title = "Time to stop: prediction and return per visit (run 0)",
@@ -328,46 +332,39 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
     return 100.0 * (1.0 - out->number("final_prediction_" + twin + surface) /
                               out->number("mean_return_" + surface));
   };
-  report.text(fmt::format(
-      "Stopping takes {:.1f} steps on carpet, {:.1f} in the air and {:.1f} on wood ({:.2f}, "
-      "{:.2f} and {:.2f} s; docs/robots/critterbot.md measured 0.27, 0.78 and 1.56 s). The "
-      "prediction ends each surface at {:.1f}, {:.1f} and {:.1f}. Right after the switch to air "
-      "the error is {:.1f} steps and falls to {:.2f} before the next switch; after the switch to "
-      "wood it is {:.1f} and falls to {:.2f}: the demon adapts to each surface, as in figure 3.\n\n"
-      "It settles below the return, the more so the longer the stop ({:.0f} %, {:.0f} % and "
-      "{:.0f} % below on carpet, air and wood), and the cause is GQ's gradient correction. "
-      "While the wheel slows within one tile, x(S_t+1, stop) = x(S_t, stop), gamma = 1 and "
-      "rho = 1, so the trace settles at x / (1 - lambda) and GQ's two updates become "
-      "proportional: theta gains alpha (delta / (1 - lambda) - w.x) x and w gains alpha_w "
-      "times the same, so theta - (alpha / alpha_w) w does not move on these steps. w soaks up "
-      "the self-transitions' TD error and theta's gain on them falls towards 0; only the "
-      "tile's entry and exit steps move theta - 100 w, and the drift back to the TD answer "
-      "takes far more visits than a surface gets. The twin demon `{}_td`, identical but for "
-      "alpha_h = 0 (h stays 0: off-policy TD(lambda)), ends each surface at {:.1f}, {:.1f} and "
-      "{:.1f} ({:.0f} %, {:.0f} % and {:.0f} % below): what is left is the constant step size, "
-      "which leaves a tile's value at its lowest on entry, where the prediction is read.",
-      out->number("mean_return_carpet"), out->number("mean_return_air"),
-      out->number("mean_return_wood"), out->number("mean_return_carpet") * spec.time_step,
-      out->number("mean_return_air") * spec.time_step,
-      out->number("mean_return_wood") * spec.time_step, out->number("final_prediction_carpet"),
-      out->number("final_prediction_air"), out->number("final_prediction_wood"),
-      out->number("error_after_switch_air"), out->number("error_before_next_switch_air"),
-      out->number("error_after_switch_wood"), out->number("error_before_next_switch_wood"),
-      below("carpet", ""), below("air", ""), below("wood", ""), d.name,
-      out->number("final_prediction_td_carpet"), out->number("final_prediction_td_air"),
-      out->number("final_prediction_td_wood"), below("carpet", "td_"), below("air", "td_"),
-      below("wood", "td_")));
+  const double step = spec.time_step;
+  auto n = [&](const std::string& name) { return out->number(name); };
+  if (Status s = prose.append(
+          report, "our-numbers",
+          {{"return_carpet", n("mean_return_carpet")},
+           {"return_air", n("mean_return_air")},
+           {"return_wood", n("mean_return_wood")},
+           {"seconds_carpet", n("mean_return_carpet") * step},
+           {"seconds_air", n("mean_return_air") * step},
+           {"seconds_wood", n("mean_return_wood") * step},
+           {"final_carpet", n("final_prediction_carpet")},
+           {"final_air", n("final_prediction_air")},
+           {"final_wood", n("final_prediction_wood")},
+           {"after_air", n("error_after_switch_air")},
+           {"before_air", n("error_before_next_switch_air")},
+           {"after_wood", n("error_after_switch_wood")},
+           {"before_wood", n("error_before_next_switch_wood")},
+           {"below_carpet", below("carpet", "")},
+           {"below_air", below("air", "")},
+           {"below_wood", below("wood", "")},
+           {"demon", d.name},
+           {"td_carpet", n("final_prediction_td_carpet")},
+           {"td_air", n("final_prediction_td_air")},
+           {"td_wood", n("final_prediction_td_wood")},
+           {"td_below_carpet", below("carpet", "td_")},
+           {"td_below_air", below("air", "td_")},
+           {"td_below_wood", below("wood", "td_")}});
+      !s.ok())
+    return s;
   report.heading("Simplifications");
-  report.text(
-      "The paper's velocity threshold and the region's bounds are not given: we stop at "
-      "|wheel0_velocity| <= 0.5 rad/s and place the tiles' edges there. The total number of visits is ours "
-      "(the slides' 35 minutes of 4 s cycles would be only 525 visits, fewer than the paper's "
-      "534 before wood, so the slides' count cannot be per rest). In the simulation the "
-      "surfaces differ only in rolling resistance (and the air in having none), and every "
-      "stop from the same speed takes nearly the same time; the real robot's stops varied "
-      "more. Every visit is in visits.csv.");
-  report.text(fmt::format("Wall time: {:.1f} s with {} threads{}.", wall, worker_threads(options),
-                          options.quick ? " (quick mode)" : ""));
+  if (Status s = prose.append(report, "simplifications"); !s.ok()) return s;
+  if (Status s = prose.append(report, "wall-time", wall_time_values(wall, options)); !s.ok())
+    return s;
   return report.finish(options.plots);
 }
 

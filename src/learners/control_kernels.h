@@ -44,6 +44,16 @@ double max_abs_touched_actions(const WeightMatrix<Real>& w, const Trace& e,
   return std::max({max_abs_actions(w, phi_t), max_abs_actions(w, phi_tp1), max_abs_trace(w, e)});
 }
 
+// The same over w and the second weights h, for the learners whose updates of
+// both reach only those rows (GQ, Greedy-GQ).
+template <typename Real, typename Trace>
+double max_abs_touched_actions(const WeightMatrix<Real>& w, const WeightMatrix<Real>& h,
+                               const Trace& e, std::span<const SparseView> phi_t,
+                               std::span<const SparseView> phi_tp1) {
+  return std::max(max_abs_touched_actions(w, e, phi_t, phi_tp1),
+                  max_abs_touched_actions(h, e, phi_t, phi_tp1));
+}
+
 }  // namespace horde::kernels
 
 // Every control learner with a trace is compiled for single and double

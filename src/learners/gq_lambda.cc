@@ -11,15 +11,15 @@ namespace horde {
 template <typename Real, typename Trace>
 GQLambda<Real, Trace>::GQLambda(std::size_t n_features, std::size_t n_actions,
                                 const LearnerParams& params, const TraceOptions& trace)
-    : ControlLearner<Real>(n_features, n_actions),
+    : WithSecondWeights<ControlLearner, Real>(n_features, n_actions),
       alpha_(params.alpha),
       alpha_h_(params.alpha_h),
-      e_(n_features, trace),
-      h_(n_features, 1) {}
+      e_(n_features, trace) {}
 
 template <typename Real, typename Trace>
 void GQLambda<Real, Trace>::do_update(const ActionTransition& t, double cumulant, double terminal) {
   auto& w = this->w_;
+  auto& h = this->h_;
   const std::size_t n_actions = this->n_actions_;
   assert(t.phi_t.size() == n_actions && t.a_t < n_actions);
   assert(t.phi_tp1.empty() || t.phi_tp1.size() == n_actions);
@@ -52,8 +52,8 @@ void GQLambda<Real, Trace>::do_update(const ActionTransition& t, double cumulant
 
   // Both corrections use the old h.
   double h_e = 0.0, h_phi = 0.0;
-  kernels::dot_trace(h_, e_, &h_e);  // h.e_t
-  kernels::dot(h_, phi_t, &h_phi);   // h.phi_t
+  kernels::dot_trace(h, e_, &h_e);  // h.e_t
+  kernels::dot(h, phi_t, &h_phi);   // h.phi_t
 
   // w += alpha (delta_t e_t - gamma_tp1 (1 - lambda) (h.e_t) phibar_tp1)
   double c = alpha_ * delta_t;
@@ -69,32 +69,21 @@ void GQLambda<Real, Trace>::do_update(const ActionTransition& t, double cumulant
 
   // h += alpha_h (delta_t e_t - (h.phi_t) phi_t)
   c = alpha_h_ * delta_t;
-  kernels::axpy_trace(h_, e_, &c);
+  kernels::axpy_trace(h, e_, &c);
   c = -alpha_h_ * h_phi;
-  kernels::axpy(h_, phi_t, &c);
+  kernels::axpy(h, phi_t, &c);
 }
 
 template <typename Real, typename Trace>
 double GQLambda<Real, Trace>::max_abs_touched(const ActionTransition& t) const {
-  return std::max(kernels::max_abs_touched_actions(this->w_, e_, t.phi_t, t.phi_tp1),
-                  kernels::max_abs_touched_actions(h_, e_, t.phi_t, t.phi_tp1));
-}
-
-template <typename Real, typename Trace>
-void GQLambda<Real, Trace>::copy_h(std::span<double> out) const {
-  kernels::copy_matrix(h_, out);
-}
-
-template <typename Real, typename Trace>
-void GQLambda<Real, Trace>::set_h(std::span<const double> in) {
-  kernels::set_matrix(h_, in);
+  return kernels::max_abs_touched_actions(this->w_, this->h_, e_, t.phi_t, t.phi_tp1);
 }
 
 template <typename Real, typename Trace>
 void GQLambda<Real, Trace>::visit_state(StateVisitor& v) {
   ControlLearner<Real>::visit_state(v);
   e_.visit_state(v, "e");
-  v.visit("h", h_.data());
+  this->visit_h(v);
 }
 
 HORDE_INSTANTIATE_CONTROL_LEARNER(GQLambda);

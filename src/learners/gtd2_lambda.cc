@@ -10,11 +10,10 @@ namespace horde {
 template <typename Real, typename Trace>
 GTD2Lambda<Real, Trace>::GTD2Lambda(std::size_t n_features, std::size_t n_demons,
                                     const LearnerParams& params, const TraceOptions& trace)
-    : PredictionLearner<Real>(n_features, n_demons),
+    : WithSecondWeights<PredictionLearner, Real>(n_features, n_demons),
       alpha_(params.alpha),
       alpha_h_(params.alpha_h),
       z_(n_features, trace),
-      h_(n_features, n_demons),
       v_t_(n_demons),
       v_tp1_(n_demons),
       delta_(n_demons),
@@ -26,6 +25,7 @@ template <typename Real, typename Trace>
 void GTD2Lambda<Real, Trace>::do_update(const Transition& t, std::span<const double> cumulant,
                                         std::span<const double> terminal) {
   auto& w = this->w_;
+  auto& h = this->h_;
   const std::size_t K = w.n_demons();
   // delta_t = C + (1 - gamma_tp1) Z + gamma_tp1 w.x_tp1 - w.x_t   (thesis eq. 5.2)
   kernels::dot(w, t.x_t, v_t_.data());
@@ -35,8 +35,8 @@ void GTD2Lambda<Real, Trace>::do_update(const Transition& t, std::span<const dou
   z_.scale(t.rho_t * t.gamma_t * t.lambda);
   z_.add(t.x_t, t.rho_t);
   // Both updates use the old h.
-  kernels::dot_trace(h_, z_, zh_.data());  // z_t.h
-  kernels::dot(h_, t.x_t, hx_.data());     // h.x_t
+  kernels::dot_trace(h, z_, zh_.data());  // z_t.h
+  kernels::dot(h, t.x_t, hx_.data());     // h.x_t
   // w += alpha ((h.x_t) x_t - gamma_tp1 (1 - lambda) (z_t.h) x_tp1)   (thesis eq. 5.2)
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_ * hx_[k];
   kernels::axpy(w, t.x_t, coef_.data());
@@ -45,32 +45,21 @@ void GTD2Lambda<Real, Trace>::do_update(const Transition& t, std::span<const dou
   kernels::axpy(w, t.x_tp1, coef_.data());
   // h += alpha_h (delta_t z_t - (h.x_t) x_t)   (thesis eq. 5.2)
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_h_ * delta_[k];
-  kernels::axpy_trace(h_, z_, coef_.data());
+  kernels::axpy_trace(h, z_, coef_.data());
   for (std::size_t k = 0; k < K; ++k) coef_[k] = -alpha_h_ * hx_[k];
-  kernels::axpy(h_, t.x_t, coef_.data());
+  kernels::axpy(h, t.x_t, coef_.data());
 }
 
 template <typename Real, typename Trace>
 double GTD2Lambda<Real, Trace>::max_abs_touched(const Transition& t) const {
-  return std::max(kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1),
-                  kernels::max_abs_touched(h_, z_, t.x_t, t.x_tp1));
-}
-
-template <typename Real, typename Trace>
-void GTD2Lambda<Real, Trace>::copy_h(std::span<double> out) const {
-  kernels::copy_matrix(h_, out);
-}
-
-template <typename Real, typename Trace>
-void GTD2Lambda<Real, Trace>::set_h(std::span<const double> in) {
-  kernels::set_matrix(h_, in);
+  return kernels::max_abs_touched(this->w_, this->h_, z_, t.x_t, t.x_tp1);
 }
 
 template <typename Real, typename Trace>
 void GTD2Lambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
   z_.visit_state(v, "z");
-  v.visit("h", h_.data());
+  this->visit_h(v);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(GTD2Lambda);

@@ -10,11 +10,10 @@ namespace horde {
 template <typename Real, typename Trace>
 GTDLambda<Real, Trace>::GTDLambda(std::size_t n_features, std::size_t n_demons,
                                   const LearnerParams& params, const TraceOptions& trace)
-    : PredictionLearner<Real>(n_features, n_demons),
+    : WithSecondWeights<PredictionLearner, Real>(n_features, n_demons),
       alpha_(params.alpha),
       alpha_h_(params.alpha_h),
       z_(n_features, trace),
-      h_(n_features, n_demons),
       v_t_(n_demons),
       v_tp1_(n_demons),
       delta_(n_demons),
@@ -26,6 +25,7 @@ template <typename Real, typename Trace>
 void GTDLambda<Real, Trace>::do_update(const Transition& t, std::span<const double> cumulant,
                                  std::span<const double> terminal) {
   auto& w = this->w_;
+  auto& h = this->h_;
   const std::size_t K = w.n_demons();
   kernels::dot(w, t.x_t, v_t_.data());
   kernels::dot(w, t.x_tp1, v_tp1_.data());
@@ -34,8 +34,8 @@ void GTDLambda<Real, Trace>::do_update(const Transition& t, std::span<const doub
   z_.scale(t.rho_t * t.gamma_t * t.lambda);
   z_.add(t.x_t, t.rho_t);
   // Both corrections use the old h.
-  kernels::dot_trace(h_, z_, zh_.data());  // z_t.h
-  kernels::dot(h_, t.x_t, hx_.data());     // h.x_t
+  kernels::dot_trace(h, z_, zh_.data());  // z_t.h
+  kernels::dot(h, t.x_t, hx_.data());     // h.x_t
   // w += alpha (delta z - gamma_tp1 (1 - lambda) (z.h) x_tp1)
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_ * delta_[k];
   kernels::axpy_trace(w, z_, coef_.data());
@@ -44,32 +44,21 @@ void GTDLambda<Real, Trace>::do_update(const Transition& t, std::span<const doub
   kernels::axpy(w, t.x_tp1, coef_.data());
   // h += alpha_h (delta z - (h.x) x)
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_h_ * delta_[k];
-  kernels::axpy_trace(h_, z_, coef_.data());
+  kernels::axpy_trace(h, z_, coef_.data());
   for (std::size_t k = 0; k < K; ++k) coef_[k] = -alpha_h_ * hx_[k];
-  kernels::axpy(h_, t.x_t, coef_.data());
+  kernels::axpy(h, t.x_t, coef_.data());
 }
 
 template <typename Real, typename Trace>
 double GTDLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
-  return std::max(kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1),
-                  kernels::max_abs_touched(h_, z_, t.x_t, t.x_tp1));
-}
-
-template <typename Real, typename Trace>
-void GTDLambda<Real, Trace>::copy_h(std::span<double> out) const {
-  kernels::copy_matrix(h_, out);
-}
-
-template <typename Real, typename Trace>
-void GTDLambda<Real, Trace>::set_h(std::span<const double> in) {
-  kernels::set_matrix(h_, in);
+  return kernels::max_abs_touched(this->w_, this->h_, z_, t.x_t, t.x_tp1);
 }
 
 template <typename Real, typename Trace>
 void GTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
   z_.visit_state(v, "z");
-  v.visit("h", h_.data());
+  this->visit_h(v);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(GTDLambda);

@@ -10,12 +10,11 @@ namespace horde {
 template <typename Real, typename Trace>
 HTDLambda<Real, Trace>::HTDLambda(std::size_t n_features, std::size_t n_demons,
                                   const LearnerParams& params, const TraceOptions& trace)
-    : PredictionLearner<Real>(n_features, n_demons),
+    : WithSecondWeights<PredictionLearner, Real>(n_features, n_demons),
       alpha_(params.alpha),
       alpha_h_(params.alpha_h),
       z_(n_features, trace),
       z_b_(n_features, trace),
-      h_(n_features, n_demons),
       v_t_(n_demons),
       v_tp1_(n_demons),
       delta_(n_demons),
@@ -27,6 +26,7 @@ template <typename Real, typename Trace>
 void HTDLambda<Real, Trace>::do_update(const Transition& t, std::span<const double> cumulant,
                                        std::span<const double> terminal) {
   auto& w = this->w_;
+  auto& h = this->h_;
   const std::size_t K = w.n_demons();
   // delta_t = C + (1 - gamma_tp1) Z + gamma_tp1 w.x_tp1 - w.x_t   (thesis eq. 5.3)
   kernels::dot(w, t.x_t, v_t_.data());
@@ -39,8 +39,8 @@ void HTDLambda<Real, Trace>::do_update(const Transition& t, std::span<const doub
   z_b_.scale(t.gamma_t * t.lambda);
   z_b_.add(t.x_t, 1.0);
   // Both updates use the old h.
-  kernels::dot_trace(h_, z_, zh_.data());     // z_t.h
-  kernels::dot_trace(h_, z_b_, zbh_.data());  // z_b_t.h
+  kernels::dot_trace(h, z_, zh_.data());     // z_t.h
+  kernels::dot_trace(h, z_b_, zbh_.data());  // z_b_t.h
   // w += alpha (delta_t z_t + (x_t - gamma_tp1 x_tp1) ((z_t - z_b_t).h))
   //   (thesis eq. 5.3 with the sign of the correction corrected to plus)
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_ * delta_[k];
@@ -51,28 +51,17 @@ void HTDLambda<Real, Trace>::do_update(const Transition& t, std::span<const doub
   kernels::axpy(w, t.x_tp1, coef_.data());
   // h += alpha_h (delta_t z_t - (x_t - gamma_tp1 x_tp1) (z_b_t.h))   (thesis eq. 5.3)
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_h_ * delta_[k];
-  kernels::axpy_trace(h_, z_, coef_.data());
+  kernels::axpy_trace(h, z_, coef_.data());
   for (std::size_t k = 0; k < K; ++k) coef_[k] = -alpha_h_ * zbh_[k];
-  kernels::axpy(h_, t.x_t, coef_.data());
+  kernels::axpy(h, t.x_t, coef_.data());
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_h_ * t.gamma_tp1 * zbh_[k];
-  kernels::axpy(h_, t.x_tp1, coef_.data());
+  kernels::axpy(h, t.x_tp1, coef_.data());
 }
 
 template <typename Real, typename Trace>
 double HTDLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
   // Both updates reach only z's entries, x_t and x_tp1 (z_b enters through a dot product).
-  return std::max(kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1),
-                  kernels::max_abs_touched(h_, z_, t.x_t, t.x_tp1));
-}
-
-template <typename Real, typename Trace>
-void HTDLambda<Real, Trace>::copy_h(std::span<double> out) const {
-  kernels::copy_matrix(h_, out);
-}
-
-template <typename Real, typename Trace>
-void HTDLambda<Real, Trace>::set_h(std::span<const double> in) {
-  kernels::set_matrix(h_, in);
+  return kernels::max_abs_touched(this->w_, this->h_, z_, t.x_t, t.x_tp1);
 }
 
 template <typename Real, typename Trace>
@@ -80,7 +69,7 @@ void HTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
   z_.visit_state(v, "z");
   z_b_.visit_state(v, "z_b");
-  v.visit("h", h_.data());
+  this->visit_h(v);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(HTDLambda);

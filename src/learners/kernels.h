@@ -129,6 +129,14 @@ double max_abs_touched(const WeightMatrix<Real>& w, const Trace& z, SparseView x
   return std::max({max_abs(w, x_t), max_abs(w, x_tp1), max_abs_trace(w, z)});
 }
 
+// The same over w and the second weights h, for the learners whose updates of
+// both reach only x_t, x_tp1 and the trace z.
+template <typename Real, typename Trace>
+double max_abs_touched(const WeightMatrix<Real>& w, const WeightMatrix<Real>& h, const Trace& z,
+                       SparseView x_t, SparseView x_tp1) {
+  return std::max(max_abs_touched(w, z, x_t, x_tp1), max_abs_touched(h, z, x_t, x_tp1));
+}
+
 }  // namespace horde::kernels
 
 

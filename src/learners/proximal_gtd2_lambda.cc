@@ -13,11 +13,10 @@ template <typename Real, typename Trace>
 ProximalGTD2Lambda<Real, Trace>::ProximalGTD2Lambda(std::size_t n_features, std::size_t n_demons,
                                                     const LearnerParams& params,
                                                     const TraceOptions& trace)
-    : PredictionLearner<Real>(n_features, n_demons),
+    : WithSecondWeights<PredictionLearner, Real>(n_features, n_demons),
       alpha_(params.alpha),
       alpha_h_(params.alpha_h),
       z_(n_features, trace),
-      h_(n_features, n_demons),
       scatter_(n_features, 0.0),
       v_t_(n_demons),
       v_tp1_(n_demons),
@@ -49,6 +48,7 @@ void ProximalGTD2Lambda<Real, Trace>::do_update(const Transition& t,
                                                 std::span<const double> cumulant,
                                                 std::span<const double> terminal) {
   auto& w = this->w_;
+  auto& h = this->h_;
   const std::size_t K = w.n_demons();
   // delta_t = C + (1 - gamma_tp1) Z + gamma_tp1 w.x_tp1 - w.x_t   (thesis eq. 5.5)
   kernels::dot(w, t.x_t, v_t_.data());
@@ -57,8 +57,8 @@ void ProximalGTD2Lambda<Real, Trace>::do_update(const Transition& t,
   // z_t = rho_t (gamma_t lambda z_{t-1} + x_t)   (thesis eq. 5.5)
   z_.scale(t.rho_t * t.gamma_t * t.lambda);
   z_.add(t.x_t, t.rho_t);
-  kernels::dot_trace(h_, z_, zh_.data());  // z_t.h
-  kernels::dot(h_, t.x_t, hx_.data());     // x_t.h
+  kernels::dot_trace(h, z_, zh_.data());  // z_t.h
+  kernels::dot(h, t.x_t, hx_.data());     // x_t.h
   const double zx = z_.dot(t.x_t);
   const double zz = trace_squared_norm(z_);
   const double xx = t.x_t.squared_norm();
@@ -87,32 +87,21 @@ void ProximalGTD2Lambda<Real, Trace>::do_update(const Transition& t,
   kernels::axpy(w, t.x_tp1, coef_.data());
   // h += alpha_h (delta_mid z_t - (x_t.h_mid) x_t)   (thesis eq. 5.5)
   for (std::size_t k = 0; k < K; ++k) coef_[k] = alpha_h_ * delta_mid_[k];
-  kernels::axpy_trace(h_, z_, coef_.data());
+  kernels::axpy_trace(h, z_, coef_.data());
   for (std::size_t k = 0; k < K; ++k) coef_[k] = -alpha_h_ * hx_mid_[k];
-  kernels::axpy(h_, t.x_t, coef_.data());
+  kernels::axpy(h, t.x_t, coef_.data());
 }
 
 template <typename Real, typename Trace>
 double ProximalGTD2Lambda<Real, Trace>::max_abs_touched(const Transition& t) const {
-  return std::max(kernels::max_abs_touched(this->w_, z_, t.x_t, t.x_tp1),
-                  kernels::max_abs_touched(h_, z_, t.x_t, t.x_tp1));
-}
-
-template <typename Real, typename Trace>
-void ProximalGTD2Lambda<Real, Trace>::copy_h(std::span<double> out) const {
-  kernels::copy_matrix(h_, out);
-}
-
-template <typename Real, typename Trace>
-void ProximalGTD2Lambda<Real, Trace>::set_h(std::span<const double> in) {
-  kernels::set_matrix(h_, in);
+  return kernels::max_abs_touched(this->w_, this->h_, z_, t.x_t, t.x_tp1);
 }
 
 template <typename Real, typename Trace>
 void ProximalGTD2Lambda<Real, Trace>::visit_state(StateVisitor& v) {
   PredictionLearner<Real>::visit_state(v);
   z_.visit_state(v, "z");
-  v.visit("h", h_.data());
+  this->visit_h(v);
 }
 
 HORDE_INSTANTIATE_PREDICTION_LEARNER(ProximalGTD2Lambda);

@@ -1,31 +1,24 @@
 #include "horde/learners/registry.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include <fmt/format.h>
 
-#include "horde/traces/dense_trace.h"
-#include "horde/traces/sparse_trace.h"
-#include "learners/family_core.h"
-#include "learners/family_more.h"
-#include "learners/family_thesis.h"
-#include "learners/registry_control.h"
+#include "learners/learner_table.h"
 
 namespace horde {
 namespace {
 
-#define HORDE_INFO_ROW(NAME, ALIASES, CLASS, TITLE, SOURCE, USES, HAS_H, NEEDS_PI_MU) \
-  LearnerInfo{NAME, ALIASES, TITLE, SOURCE, USES, false, HAS_H, NEEDS_PI_MU},
-
+// The catalogue rows of learner_table(), contiguous for learners().
 const std::vector<LearnerInfo>& all_learners() {
-  static const std::vector<LearnerInfo> table = [] {
-    std::vector<LearnerInfo> t{HORDE_FAMILY_CORE(HORDE_INFO_ROW) HORDE_FAMILY_THESIS(HORDE_INFO_ROW)
-                                   HORDE_FAMILY_MORE(HORDE_INFO_ROW)};
-    for (const LearnerInfo& c : control_learner_infos()) t.push_back(c);
-    return t;
+  static const std::vector<LearnerInfo> infos = [] {
+    std::vector<LearnerInfo> out;
+    for (const LearnerRow& r : learner_table()) out.push_back(r.info);
+    return out;
   }();
-  return table;
+  return infos;
 }
 
 bool list_contains(std::string_view list, std::string_view item) {
@@ -61,7 +54,7 @@ const LearnerInfo* find_learner(std::string_view name) {
 }
 
 bool uses_param(const LearnerInfo& info, std::string_view field) {
-  return list_contains(info.uses, field);
+  return std::find(info.uses.begin(), info.uses.end(), field) != info.uses.end();
 }
 
 Status validate(const LearnerSpec& spec) {
@@ -117,23 +110,10 @@ Result<std::unique_ptr<PredictionLearner<Real>>> make_prediction_learner(const L
         info->name));
   if (n_features == 0 || n_demons == 0)
     return Status::InvalidArgument("a learner needs at least one feature and one demon");
-  const bool dense = spec.trace.kind == TraceOptions::Kind::kDense;
-  std::unique_ptr<PredictionLearner<Real>> out;
-#define HORDE_MAKE_ROW(NAME, ALIASES, CLASS, TITLE, SOURCE, USES, HAS_H, NEEDS_PI_MU)           \
-  if (info->name == std::string_view(NAME)) {                                                  \
-    if (dense)                                                                                 \
-      out = std::make_unique<CLASS<Real, DenseTrace>>(n_features, n_demons, spec.params,        \
-                                                      spec.trace);                             \
-    else                                                                                       \
-      out = std::make_unique<CLASS<Real, SparseTrace>>(n_features, n_demons, spec.params,       \
-                                                       spec.trace);                            \
-  }
-  HORDE_FAMILY_CORE(HORDE_MAKE_ROW)
-  HORDE_FAMILY_THESIS(HORDE_MAKE_ROW)
-  HORDE_FAMILY_MORE(HORDE_MAKE_ROW)
-#undef HORDE_MAKE_ROW
-  if (!out) return Status::InvalidArgument(fmt::format("no factory for '{}'", info->name));
-  return out;
+  const LearnerRow* row = learner_row(info->name);
+  if (row == nullptr)
+    return Status::InvalidArgument(fmt::format("no factory for '{}'", info->name));
+  return row->make.prediction<Real>()(spec, n_features, n_demons);
 }
 
 template Result<std::unique_ptr<PredictionLearner<float>>> make_prediction_learner<float>(

@@ -11,13 +11,12 @@ template <typename Real, typename Trace>
 TrueOnlineGTDLambda<Real, Trace>::TrueOnlineGTDLambda(std::size_t n_features, std::size_t n_demons,
                                                       const LearnerParams& params,
                                                       const TraceOptions& trace)
-    : PredictionLearner<Real>(n_features, n_demons),
+    : WithSecondWeights<PredictionLearner, Real>(n_features, n_demons),
       alpha_(params.alpha),
       alpha_h_(params.alpha_h),
       e_hat_(n_features, trace),
       e_grad_(n_features, trace),
       e_hat_h_(n_features, trace),
-      h_(n_features, n_demons),
       v_old_(n_demons, 0.0),
       v_t_(n_demons),
       v_tp1_(n_demons),
@@ -42,6 +41,7 @@ void TrueOnlineGTDLambda<Real, Trace>::do_update(const Transition& t,
                                                  std::span<const double> cumulant,
                                                  std::span<const double> terminal) {
   auto& w = this->w_;
+  auto& h = this->h_;
   const std::size_t K = w.n_demons();
   // delta_t = C + (1 - gamma_tp1) Z + gamma_tp1 w_t.x_tp1 - w_t.x_t;  V = w_t.x_t
   kernels::dot(w, t.x_t, v_t_.data());
@@ -67,8 +67,8 @@ void TrueOnlineGTDLambda<Real, Trace>::do_update(const Transition& t,
   e_hat_h_.scale(decay_h);
   e_hat_h_.add(t.x_t, 1.0 - alpha_h_ * decay_h * ehx);
   // Both corrections use the old h.
-  kernels::dot_trace(h_, e_grad_, hg_.data());  // h_t.e_grad_t
-  kernels::dot(h_, t.x_t, hx_.data());          // x_t.h_t
+  kernels::dot_trace(h, e_grad_, hg_.data());  // h_t.e_grad_t
+  kernels::dot(h, t.x_t, hx_.data());          // x_t.h_t
   // w_{t+1} = w_t + delta_t e_t + (V - V_old) (e_t - alpha rho_t x_t)
   //               - alpha gamma_tp1 (1 - lambda) (h_t.e_grad_t) x_tp1
   for (std::size_t k = 0; k < K; ++k) {
@@ -88,9 +88,9 @@ void TrueOnlineGTDLambda<Real, Trace>::do_update(const Transition& t,
   //         = h_t + alpha_h rho_t delta_t e_hat_h_t - alpha_h (x_t.h_t) x_t
   const double ch = alpha_h_ * t.rho_t;
   for (std::size_t k = 0; k < K; ++k) coef_[k] = ch * delta_[k];
-  kernels::axpy_trace(h_, e_hat_h_, coef_.data());
+  kernels::axpy_trace(h, e_hat_h_, coef_.data());
   for (std::size_t k = 0; k < K; ++k) coef_[k] = -alpha_h_ * hx_[k];
-  kernels::axpy(h_, t.x_t, coef_.data());
+  kernels::axpy(h, t.x_t, coef_.data());
   // V_old = w_t.x_tp1, the next step's w_{t-1}.x_t.
   std::copy(v_tp1_.begin(), v_tp1_.end(), v_old_.begin());
   e_is_zero_ = t.rho_t == 0.0;
@@ -100,17 +100,7 @@ void TrueOnlineGTDLambda<Real, Trace>::do_update(const Transition& t,
 template <typename Real, typename Trace>
 double TrueOnlineGTDLambda<Real, Trace>::max_abs_touched(const Transition& t) const {
   return std::max({kernels::max_abs_touched(this->w_, e_hat_, t.x_t, t.x_tp1),
-                   kernels::max_abs_trace(h_, e_hat_h_), kernels::max_abs(h_, t.x_t)});
-}
-
-template <typename Real, typename Trace>
-void TrueOnlineGTDLambda<Real, Trace>::copy_h(std::span<double> out) const {
-  kernels::copy_matrix(h_, out);
-}
-
-template <typename Real, typename Trace>
-void TrueOnlineGTDLambda<Real, Trace>::set_h(std::span<const double> in) {
-  kernels::set_matrix(h_, in);
+                   kernels::max_abs_trace(this->h_, e_hat_h_), kernels::max_abs(this->h_, t.x_t)});
 }
 
 template <typename Real, typename Trace>
@@ -121,7 +111,7 @@ void TrueOnlineGTDLambda<Real, Trace>::visit_state(StateVisitor& v) {
   e_hat_h_.visit_state(v, "e_hat_h");
   v.visit("e_is_zero", e_is_zero_);
   v.visit("rho_tm1", rho_tm1_);
-  v.visit("h", h_.data());
+  this->visit_h(v);
   v.visit("v_old", std::span<double>(v_old_));
 }
 

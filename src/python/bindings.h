@@ -24,6 +24,10 @@
 #include "horde/features/sparse_vector.h"
 #include "horde/util/status.h"
 
+namespace horde {
+class Horde;
+}  // namespace horde
+
 namespace horde::python {
 
 namespace py = pybind11;
@@ -187,6 +191,16 @@ void add_learners(py::module_& m);
 void add_tiles(py::module_& m);
 void add_horde(py::module_& m);
 void add_robots(py::module_& m);
+void add_run(py::module_& m);  // run.cc: Horde.run, after add_horde
+
+// The engine behind a horde.Horde object and the flag that marks it busy
+// while a method runs without the GIL (horde.cc), for the parts that drive it
+// (run.cc). TypeError when `obj` is not a horde.Horde.
+struct HordeHandle {
+  Horde* horde = nullptr;
+  BusyFlag* busy = nullptr;
+};
+HordeHandle horde_handle(py::handle obj);
 
 }  // namespace horde::python
 

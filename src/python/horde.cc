@@ -1,4 +1,4 @@
-// horde.Horde: the engine (horde/horde/horde.h) built from a horde file (a
+// horde.Horde: the engine (horde/engine/horde.h) built from a horde file (a
 // path, its text, a built-in one, or a dict written out as TOML), fed one
 // observation at a time from Python.
 //
@@ -135,6 +135,7 @@ class PyHorde {
   // The spec never changes, so it may be read at any time.
   const HordeSpec& spec() const { return horde_->spec(); }
   std::size_t threads() const { return threads_; }
+  HordeHandle handle() { return {horde_.get(), &busy_}; }
 
   void observe(py::handle observation) {
     // Busy from the reading on: a reading's __float__ may let another thread in.
@@ -445,6 +446,11 @@ of .sensors, or of observation_names when set (e.g. a robot's sensor names).)";
 
 }  // namespace
 
+HordeHandle horde_handle(py::handle obj) {
+  if (!py::isinstance<PyHorde>(obj)) raise(PyExc_TypeError, "expected a horde.Horde");
+  return obj.cast<PyHorde&>().handle();
+}
+
 void add_horde(py::module_& m) {
   m.def("horde_toml", &horde_toml, py::arg("spec"),
         "The TOML text a dict passed as Horde(spec=...) becomes.");
@@ -561,6 +567,8 @@ b(A_t|S_t) in (0, 1].)")
                                d["skipped"] = c.skipped;
                                d["held"] = c.held;
                                d["frozen"] = c.frozen;
+                               d["nonfinite"] = c.nonfinite;
+                               d["clamped"] = c.clamped;
                                return d;
                              })
       .def(

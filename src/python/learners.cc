@@ -61,14 +61,8 @@ constexpr double kProbabilitySumTolerance = 1e-6;
 // The keywords a learner reads, as messages list them: "alpha, eta or alpha_h".
 std::string describe_uses(const LearnerInfo& info) {
   std::string out;
-  std::string_view list = info.uses;
-  while (!list.empty()) {
-    const std::size_t comma = list.find(',');
-    const std::string_view field = list.substr(0, comma);
+  for (const std::string_view field : info.uses)
     out += (out.empty() ? "" : ", ") + std::string(field == "alpha_h" ? "eta or alpha_h" : field);
-    if (comma == std::string_view::npos) break;
-    list.remove_prefix(comma + 1);
-  }
   return out.empty() ? "no parameters" : out;
 }
 
@@ -791,7 +785,9 @@ py::dict info_dict(const LearnerInfo& info) {
   d["aliases"] = split_list(info.aliases);
   d["title"] = std::string(info.title);
   d["source"] = std::string(info.source);
-  d["uses"] = split_list(info.uses);
+  py::list uses;
+  for (const std::string_view field : info.uses) uses.append(std::string(field));
+  d["uses"] = uses;
   d["control"] = info.control;
   d["has_h"] = info.has_h;
   d["needs_pi_mu"] = info.needs_pi_mu;

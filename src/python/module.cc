@@ -381,5 +381,6 @@ PYBIND11_MODULE(horde, m) {
   hp::add_learners(m);
   hp::add_tiles(m);
   hp::add_horde(m);
+  hp::add_run(m);
   hp::add_robots(m);
 }

@@ -50,9 +50,9 @@ std::string learner_names(bool control) {
 }
 
 std::string reads_list(const LearnerInfo& info) {
-  std::string out(info.uses);
-  for (std::size_t p = out.find(','); p != std::string::npos; p = out.find(',', p + 2))
-    out.replace(p, 1, ", ");
+  std::string out;
+  for (const std::string_view field : info.uses)
+    out += fmt::format("{}{}", out.empty() ? "" : ", ", field);
   return out;
 }
 

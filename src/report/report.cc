@@ -65,10 +65,18 @@ nlohmann::json to_json(const PlotSpec& p) {
                       {"yerr", s.yerr},
                       {"where", s.where},
                       {"split_by", s.split_by},
-                      {"style", s.style}});
-  return {{"file", p.file},     {"title", p.title}, {"xlabel", p.xlabel},
-          {"ylabel", p.ylabel}, {"series", series}, {"logx", p.logx},
-          {"logy", p.logy},     {"vlines", p.vlines}};
+                      {"style", s.style},
+                      {"times", s.times}});
+  nlohmann::json j = {{"file", p.file},     {"title", p.title}, {"xlabel", p.xlabel},
+                      {"ylabel", p.ylabel}, {"series", series}, {"logx", p.logx},
+                      {"logy", p.logy},     {"vlines", p.vlines}, {"width", p.width},
+                      {"height", p.height}, {"xlim", p.xlim},   {"legend", p.legend}};
+  if (!p.panels.empty()) {
+    nlohmann::json panels = nlohmann::json::array();
+    for (const PlotSpec& panel : p.panels) panels.push_back(to_json(panel));
+    j["panels"] = panels;
+  }
+  return j;
 }
 
 }  // namespace
@@ -146,6 +154,10 @@ Status Report::write_csv(std::string_view name, const Table& t) const {
   return write_file(path(name), t.csv());
 }
 
+Status Report::write_text(std::string_view name, std::string_view text) const {
+  return write_file(path(name), std::string(text));
+}
+
 void Report::plot(PlotSpec spec) {
   markdown_ += fmt::format("![{}]({})\n\n", spec.title.empty() ? spec.file : spec.title, spec.file);
   if (!spec.caption.empty()) text(spec.caption);
@@ -171,6 +183,7 @@ Status Report::finish(bool plots) {
                                         sh_quote(log));
     const int rc = std::system(cmd.c_str());
     std::error_code ec;
+    drawn_ = rc == 0;
     if (rc == 0) {
       std::filesystem::remove(log, ec);
     } else {

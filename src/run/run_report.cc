@@ -2,18 +2,22 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 
-#include "report/scripts.h"
-#include "report/process.h"
+#include "horde/report/report.h"
+#include "horde/run/runner.h"
 
-namespace horde::cli {
+namespace horde {
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr std::uint64_t kWindow = 600;  // predictions.png: the last steps of the run
 
 std::string csv_quote(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -22,20 +26,102 @@ std::string csv_quote(const std::string& s) {
   return q + "\"";
 }
 
-Status write_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::trunc | std::ios::binary);
-  out << text;
-  if (!out) return Status::IOError(path + ": cannot write");
-  return Status::Ok();
+// A number as demons.csv holds it (6 significant digits), and read back: the
+// report's tables are computed from the file's numbers, so that they can be
+// recomputed from it.
+std::string g6(double v) { return fmt::format("{:.6g}", v); }
+double as_written(double v) { return std::strtod(g6(v).c_str(), nullptr); }
+
+// A table cell of report.md: 3 significant digits, "-" for no number.
+std::string cell(double v) { return std::isnan(v) ? "-" : fmt::format("{:.3g}", v); }
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2.0;
+}
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return kNaN;
+  long double sum = 0.0L;
+  for (double x : v) sum += x;
+  return static_cast<double>(sum / static_cast<long double>(v.size()));
+}
+
+// One demon's row of demons.csv, and the numbers the report reads from it.
+struct DemonRow {
+  std::string csv;
+  double rmse = 0.0, nrmse = kNaN, mean_prediction = 0.0, mean_return = 0.0;
+  std::uint64_t returns = 0;
+  bool frozen = false;
+};
+
+DemonRow demon_row(const Horde& horde, const GroupErrors& groups, std::size_t d) {
+  const DemonSpec& ds = horde.spec().demons[d];
+  const ReturnStats& r = horde.return_stats(d);
+  const double var = r.mean_return_sq - r.mean_return * r.mean_return;
+  const double nr = nrmse(r);
+  DemonRow row;
+  row.csv = fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", ds.name, groups.group_of(d),
+                        ds.kind == DemonSpec::Kind::kControl ? "control" : "prediction",
+                        ds.learner.algorithm, r.count, g6(std::sqrt(r.mse)),
+                        std::isfinite(nr) ? g6(nr) : std::string(), g6(r.mean_return),
+                        g6(std::sqrt(std::max(0.0, var))), g6(r.mean_prediction), g6(r.mean_error),
+                        horde.frozen(d) ? std::to_string(horde.frozen_at(d)) : std::string());
+  row.rmse = as_written(std::sqrt(r.mse));
+  row.nrmse = std::isfinite(nr) ? as_written(nr) : kNaN;
+  row.mean_prediction = as_written(r.mean_prediction);
+  row.mean_return = as_written(r.mean_return);
+  row.returns = r.count;
+  row.frozen = horde.frozen(d);
+  return row;
+}
+
+// run.json's facts as the first table of report.md, in this order.
+std::string facts_markdown(const std::string& run_json) {
+  const nlohmann::json j = nlohmann::json::parse(run_json, nullptr, /*allow_exceptions=*/false);
+  std::string md = "| | |\n| --- | --- |\n";
+  if (!j.is_object()) return md;
+  for (const char* k : {"source", "horde_file", "seed", "time_step", "steps", "demons", "threads",
+                        "seconds", "steps_per_second", "frozen", "skipped", "memory_bytes"}) {
+    if (!j.contains(k)) continue;
+    const nlohmann::json& v = j[k];
+    std::string key = k;
+    std::replace(key.begin(), key.end(), '_', ' ');
+    std::string text = v.is_string()         ? v.get<std::string>()
+                       : v.is_number_float() ? fmt::format("{:.4g}", v.get<double>())
+                                             : v.dump();
+    md += fmt::format("| {} | {} |\n", key, text);
+  }
+  return md;
+}
+
+constexpr const char* kExplanation =
+    "Each demon's prediction y(S_t) is held against its actual return G_t, computed online once "
+    "it is known (docs/online-returns.md). RMSE is the root mean squared error; NRMSE divides it "
+    "by the standard deviation of the demon's returns, so 1 is as good as predicting the mean "
+    "return and 0 is perfect. Off-policy demons count only returns along which the behaviour "
+    "followed their target policy, so a '-' marks a group whose returns never counted: "
+    "off-policy demons with long horizons when the behaviour rarely keeps to their policy that "
+    "long, and control demons, whose greedy target it almost never follows; those are evaluated "
+    "by running their policies (`horde experiment`).";
+
+// The returns file as plot.py reads it from the report's folder.
+std::string relative_to(const std::string& path, const std::string& dir) {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::weakly_canonical(path, ec);
+  const std::filesystem::path d = std::filesystem::weakly_canonical(dir, ec);
+  if (!ec && p.parent_path() == d) return p.filename().string();
+  return std::filesystem::absolute(path, ec).string();
 }
 
 }  // namespace
 
 double nrmse(const ReturnStats& r) {
-  if (r.count < 2) return std::numeric_limits<double>::quiet_NaN();
+  if (r.count < 2) return kNaN;
   const double var = r.mean_return_sq - r.mean_return * r.mean_return;
-  if (!(var > 1e-12 * std::max(1.0, r.mean_return_sq)))
-    return std::numeric_limits<double>::quiet_NaN();
+  if (!(var > 1e-12 * std::max(1.0, r.mean_return_sq))) return kNaN;
   return std::sqrt(r.mse / var);
 }
 
@@ -85,6 +171,7 @@ GroupErrors::GroupErrors(const Horde& horde) {
   sum_g_.assign(n, 0.0);
   sum_g2_.assign(n, 0.0);
   csv_ = "step,group,label,returns,rmse,nrmse\n";
+  has_nrmse_.assign(labels_.size(), false);
 }
 
 void GroupErrors::sample(const Horde& horde, std::uint64_t step, bool record) {
@@ -122,83 +209,207 @@ void GroupErrors::sample(const Horde& horde, std::uint64_t step, bool record) {
   if (!record) return;
   for (std::size_t g = 0; g < ng; ++g) {
     if (returns[g] == 0.0) continue;
-    csv_ += fmt::format("{},{},{},{:.0f},{:.6g},{}\n", step, g, csv_quote(labels_[g]), returns[g],
-                        n_rmse[g] ? rmse[g] / static_cast<double>(n_rmse[g]) : 0.0,
-                        n_nr[g] ? fmt::format("{:.6g}", nr[g] / static_cast<double>(n_nr[g]))
-                                : std::string());
+    if (n_nr[g] > 0 && !has_nrmse_[g]) {
+      has_nrmse_[g] = true;
+      ++groups_with_nrmse_;
+    }
+    csv_ += fmt::format(
+        "{},{},{},{:.0f},{:.6g},{}\n", step, g, csv_quote(labels_[g]), returns[g],
+        n_rmse[g] ? rmse[g] / static_cast<double>(n_rmse[g]) : 0.0,
+        n_nr[g] ? fmt::format("{:.6g}", nr[g] / static_cast<double>(n_nr[g])) : std::string());
   }
 }
 
-std::string GroupErrors::csv() const { return csv_; }
+Result<std::vector<std::string>> plotted_demons(const HordeSpec& spec,
+                                                const std::vector<std::string>& names,
+                                                bool lenient) {
+  std::vector<std::string> plotted;
+  for (const std::string& name : names) {
+    if (spec.find_demon(name) != kNone)
+      plotted.push_back(name);
+    else if (!lenient)
+      return Status::InvalidArgument(fmt::format("--plot: no demon \"{}\" in {}", name, spec.file));
+  }
+  if (plotted.empty())  // the first demon of the first few file entries
+    for (std::size_t d = 0; d < spec.demons.size() && plotted.size() < 4; ++d)
+      if (d == 0 || spec.demons[d].where.line != spec.demons[d - 1].where.line)
+        plotted.push_back(spec.demons[d].name);
+  return plotted;
+}
+
+std::vector<std::size_t> report_demons(const HordeSpec& spec, std::vector<std::size_t> chosen,
+                                       const std::vector<std::string>& plotted, bool plotted_only) {
+  if (plotted_only) chosen.clear();
+  for (const std::string& name : plotted) chosen.push_back(spec.find_demon(name));
+  std::sort(chosen.begin(), chosen.end());
+  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+  return chosen;
+}
+
+std::string run_json(const Horde& horde, const StreamInfo& stream, const RunSummary& summary,
+                     std::uint64_t seed, std::size_t threads) {
+  const HordeSpec& spec = horde.spec();
+  const HordeCounters& c = summary.counters;
+  nlohmann::json j;
+  j["horde_file"] = spec.file;
+  j["source"] = stream.source;
+  j["robot"] = stream.robot;
+  j["seed"] = seed;
+  for (const auto& [name, n] : summary.events) j["robot_counters"][name] = n;
+  j["time_step"] = spec.time_step;
+  j["steps"] = c.observations;
+  j["steps_this_run"] = summary.learned_rows;
+  j["seconds"] = summary.seconds;
+  j["steps_per_second"] = summary.steps_per_second();
+  j["threads"] = threads;
+  j["demons"] = spec.demons.size();
+  j["frozen"] = c.frozen;
+  j["skipped"] = c.skipped;
+  j["nonfinite"] = c.nonfinite;
+  j["clamped"] = c.clamped;
+  j["memory_bytes"] = horde.memory_bytes();
+  j["actions"] = spec.actions;
+  return j.dump(2) + "\n";
+}
 
 Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
                                  const GroupErrors& groups) {
-  std::error_code ec;
-  std::filesystem::create_directories(in.dir, ec);
-  if (ec) return Status::IOError(fmt::format("{}: cannot create: {}", in.dir, ec.message()));
-  const std::filesystem::path dir(in.dir);
+  auto created = Report::create(in.dir, in.title);
+  if (!created.ok()) return created.status();
+  Report& report = created.value();
   const HordeSpec& spec = horde.spec();
+  const std::size_t ng = groups.n_groups();
 
-  std::string demons = "demon,group,kind,learner,returns,rmse,nrmse,mean_return,std_return,"
-                       "mean_prediction,bias,frozen_at\n";
+  // The tables: every demon, the groups, each group's error over the run.
+  std::string demons =
+      "demon,group,kind,learner,returns,rmse,nrmse,mean_return,std_return,"
+      "mean_prediction,bias,frozen_at\n";
+  std::vector<DemonRow> rows;
   for (std::size_t d = 0; d < spec.demons.size(); ++d) {
-    const ReturnStats& r = horde.return_stats(d);
-    const double var = r.mean_return_sq - r.mean_return * r.mean_return;
-    const double nr = nrmse(r);
-    demons += fmt::format(
-        "{},{},{},{},{},{:.6g},{},{:.6g},{:.6g},{:.6g},{:.6g},{}\n", spec.demons[d].name,
-        groups.group_of(d),
-        spec.demons[d].kind == DemonSpec::Kind::kControl ? "control" : "prediction",
-        spec.demons[d].learner.algorithm, r.count, std::sqrt(r.mse),
-        std::isfinite(nr) ? fmt::format("{:.6g}", nr) : std::string(), r.mean_return,
-        std::sqrt(std::max(0.0, var)), r.mean_prediction, r.mean_error,
-        horde.frozen(d) ? std::to_string(horde.frozen_at(d)) : std::string());
+    rows.push_back(demon_row(horde, groups, d));
+    demons += rows.back().csv;
+  }
+  std::vector<std::vector<double>> g_nrmse(ng), g_rmse(ng);
+  std::vector<std::uint64_t> g_size(ng, 0), g_returns(ng, 0), g_frozen(ng, 0);
+  for (std::size_t d = 0; d < rows.size(); ++d) {
+    const std::size_t g = groups.group_of(d);
+    ++g_size[g];
+    g_returns[g] += rows[d].returns;
+    g_frozen[g] += rows[d].frozen ? 1 : 0;
+    if (!std::isnan(rows[d].nrmse)) g_nrmse[g].push_back(rows[d].nrmse);
+    if (rows[d].returns > 0) g_rmse[g].push_back(rows[d].rmse);
   }
   std::string group_labels = "group,label,demons\n";
-  {
-    std::vector<std::size_t> sizes(groups.n_groups(), 0);
-    for (std::size_t d = 0; d < spec.demons.size(); ++d) ++sizes[groups.group_of(d)];
-    for (std::size_t g = 0; g < groups.n_groups(); ++g)
-      group_labels += fmt::format("{},{},{}\n", g, csv_quote(groups.label(g)), sizes[g]);
+  Table final_errors(
+      {"group", "label", "demons", "returns", "mean_rmse", "median_nrmse", "frozen"});
+  Table group_md({"group", "demons", "returns", "mean RMSE", "median NRMSE", "frozen"});
+  std::size_t n_final = 0;
+  for (std::size_t g = 0; g < ng; ++g) {
+    group_labels += fmt::format("{},{},{}\n", g, csv_quote(groups.label(g)), g_size[g]);
+    const double nr = median(g_nrmse[g]), rm = mean(g_rmse[g]);
+    n_final += std::isnan(nr) ? 0 : 1;
+    final_errors.add({static_cast<std::int64_t>(g), groups.label(g),
+                      static_cast<std::int64_t>(g_size[g]), static_cast<std::int64_t>(g_returns[g]),
+                      rm, nr, static_cast<std::int64_t>(g_frozen[g])});
+    group_md.add({groups.label(g), std::to_string(g_size[g]), std::to_string(g_returns[g]),
+                  cell(rm), cell(nr), std::to_string(g_frozen[g])});
   }
   std::string plotted = "demon\n";
   for (const std::string& p : in.plotted) plotted += p + "\n";
   for (auto [name, text] : {std::pair<const char*, const std::string*>{"demons.csv", &demons},
                             {"groups.csv", &group_labels},
-                            {"group_errors.csv", nullptr},
+                            {"group_errors.csv", &groups.csv()},
                             {"plotted.csv", &plotted},
-                            {"run.json", &in.run_json}}) {
-    const std::string body = text != nullptr ? *text : groups.csv();
-    if (Status s = write_file((dir / name).string(), body); !s.ok()) return s;
+                            {"run.json", &in.run_json}})
+    if (Status s = report.write_text(name, *text); !s.ok()) return s;
+  if (Status s = report.write_csv("final_errors.csv", final_errors); !s.ok()) return s;
+
+  report.text(facts_markdown(in.run_json));
+  report.text(kExplanation);
+
+  // The figures: declared here, drawn from the CSVs by the report layer's script.
+  const bool any_plot = (!in.plotted.empty() && in.last_step) || groups.any_nrmse() || n_final > 0;
+  if (!in.plotted.empty() && in.last_step) {
+    const std::uint64_t last = *in.last_step, lo = last > kWindow ? last - kWindow : 0;
+    const std::string returns = relative_to(in.returns_csv, in.dir);
+    PlotSpec fig{.file = "predictions.png", .title = "Prediction against the actual return"};
+    for (const std::string& name : in.plotted) {
+      const std::vector<std::string> where = {"demon=" + name, fmt::format("step>={}", lo),
+                                              "weight>0"};
+      fig.panels.push_back(
+          {.file = {},
+           .title = fmt::format("{} ({{n}} returns in the last {} steps)", name, kWindow),
+           .xlabel = "step",
+           .series = {{.csv = returns,
+                       .x = "step",
+                       .y = "prediction",
+                       .label = "prediction",
+                       .where = where,
+                       .style = "auto"},
+                      {.csv = returns,
+                       .x = "step",
+                       .y = "return",
+                       .label = "actual return",
+                       .where = where,
+                       .style = "auto",
+                       .times = "weight"}},
+           .xlim = {static_cast<double>(lo), static_cast<double>(last)}});
+    }
+    report.heading(fig.title);
+    report.plot(std::move(fig));
+  }
+  if (groups.any_nrmse()) {
+    // Many lines: their names beside the axes, where they cover nothing.
+    const bool many = groups.groups_with_nrmse() > 8;
+    report.heading("Error of every demon group over time");
+    report.plot(
+        {.file = "group_errors.png",
+         .title = "Error of every demon group over time",
+         .xlabel = "step",
+         .ylabel = "mean NRMSE over the group's demons\n(returns completed in each window)",
+         .series = {{.csv = "group_errors.csv", .x = "step", .y = "nrmse", .split_by = "label"}},
+         .logy = true,
+         .width = many ? 14.0 : 10.0,
+         .height = many ? 6.5 : 5.0,
+         .legend = many ? "outside" : "best"});
+  }
+  if (n_final > 0) {
+    report.heading("Final error of every demon group");
+    report.plot(
+        {.file = "final_errors.png",
+         .title = "Final error of every demon group",
+         .xlabel = "median NRMSE over the whole run (RMSE / std of the return)",
+         .series =
+             {{.csv = "final_errors.csv", .x = "median_nrmse", .y = "label", .style = "barh"}},
+         .vlines = {1.0},
+         .width = 10.0,
+         .height = std::max(3.0, 0.28 * static_cast<double>(n_final) + 1.0)});
   }
 
-  // The plots and report.md, by the embedded script.
-  const std::optional<std::string_view> script = report_script("report.py");
-  const std::string script_path = (dir / ".report.py").string();
-  if (Status s = write_file(script_path, std::string(script.value_or(""))); !s.ok()) return s;
-  const std::string cmd = fmt::format(
-      "{} {} --dir {} --title {} --predictions {} --returns {} > {} 2>&1", sh_quote(python_interpreter()),
-      sh_quote(script_path), sh_quote(in.dir), sh_quote(in.title), sh_quote(in.predictions_csv),
-      sh_quote(in.returns_csv), sh_quote((dir / ".report.log").string()));
-  const int rc = std::system(cmd.c_str());
-  std::filesystem::remove(script_path, ec);
-  if (rc == 0) {
-    std::filesystem::remove(dir / ".report.log", ec);
+  report.heading("Demon groups");
+  report.table(group_md, std::numeric_limits<std::size_t>::max());
+  if (!in.plotted.empty()) {
+    Table t({"demon", "learner", "returns", "RMSE", "NRMSE", "mean prediction", "mean return"});
+    for (std::size_t d = 0; d < rows.size(); ++d)
+      if (std::find(in.plotted.begin(), in.plotted.end(), spec.demons[d].name) != in.plotted.end())
+        t.add({spec.demons[d].name, spec.demons[d].learner.algorithm,
+               std::to_string(rows[d].returns), cell(rows[d].rmse), cell(rows[d].nrmse),
+               cell(rows[d].mean_prediction), cell(rows[d].mean_return)});
+    report.heading("Plotted demons");
+    report.table(t, std::numeric_limits<std::size_t>::max());
+  }
+  report.text(
+      "Every demon's numbers: `demons.csv`; each group's error over time: "
+      "`group_errors.csv`.");
+
+  const Status finished = report.finish(/*plots=*/true);
+  if (!any_plot || report.plots_drawn()) {
+    if (!finished.ok()) return finished;
     return std::string();
   }
-  // No plots: report.md from the tables alone.
-  std::string log;
-  {
-    std::ifstream l(dir / ".report.log");
-    std::getline(l, log, '\0');
-  }
-  std::string md = fmt::format("# {}\n\nThe plots could not be made ({} failed: see "
-                               ".report.log). The numbers are in demons.csv (every demon's "
-                               "error) and group_errors.csv (each group's error over time).\n",
-                               in.title, python_interpreter());
-  if (Status s = write_file((dir / "report.md").string(), md); !s.ok()) return s;
-  return fmt::format("the report has no plots: {} {} failed (see {}): {}", python_interpreter(), "report.py",
-                     (dir / ".report.log").string(), log.substr(0, 300));
+  return fmt::format("the report has no plots: its plot script failed (see {}){}",
+                     report.path(".plot.log"),
+                     finished.ok() ? std::string() : ": " + finished.message().substr(0, 300));
 }
 
-}  // namespace horde::cli
+}  // namespace horde

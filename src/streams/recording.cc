@@ -6,6 +6,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "horde/util/atomic_file.h"
+
 namespace horde {
 
 std::string sidecar_path(const std::string& log_path) {
@@ -116,17 +118,7 @@ Status RecordingStream::close() {
   j["seed"] = info.seed;
   j["rows"] = rows_;
   j["horde_file"] = horde_file_;
-  const std::string side = sidecar_path(path_);
-  const std::string tmp = side + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << j.dump(2) << "\n";
-    if (!out) return Status::IOError(fmt::format("{}: cannot write the sidecar", tmp));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, side, ec);
-  if (ec) return Status::IOError(fmt::format("{}: cannot write: {}", side, ec.message()));
-  return Status::Ok();
+  return write_file_atomically(sidecar_path(path_), j.dump(2) + "\n");
 }
 
 }  // namespace horde

@@ -349,16 +349,7 @@ const FlagValue kFlagValues[] = {
 
 // The fields of LearnerInfo::uses.
 std::vector<std::string> Uses(const LearnerInfo& info) {
-  std::vector<std::string> out;
-  std::string u(info.uses);
-  std::size_t start = 0;
-  while (start <= u.size() && !u.empty()) {
-    const std::size_t comma = u.find(',', start);
-    out.push_back(u.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
+  return {info.uses.begin(), info.uses.end()};
 }
 
 // Every flag a learner needs, with spec->params filled to match.

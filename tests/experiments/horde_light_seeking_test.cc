@@ -9,14 +9,10 @@
 #include <vector>
 
 #include "experiments/experiments.h"
+#include "experiments/horde_light_seeking.h"
 #include "horde/features/feature_set.h"
 #include "horde/questions/horde_file.h"
 #include "horde/robots/robot.h"
-
-namespace horde::experiments {
-// Defined in src/experiments/horde_light_seeking.cc (no header of ours).
-double heading_away_from(double x, double y, double light_x, double light_y);
-}  // namespace horde::experiments
 
 namespace horde {
 namespace {

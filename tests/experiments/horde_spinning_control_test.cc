@@ -1,42 +1,32 @@
 // horde-spinning-control (Sutton et al. 2011, section 5.2): the biased random
-// behaviour, the greedy policy rebuilt from a demon's weights, the competence
-// measure, and the quick run's finding.
+// behaviour, the greedy policy rebuilt from a demon's weights
+// (experiments/action_values.h), the competence measure, and the quick run's
+// finding.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
-#include <limits>
 #include <memory>
 #include <random>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "experiments/action_values.h"
 #include "experiments/experiments.h"
+#include "experiments/spinning_control/spinning_control.h"
 #include "horde/features/feature_set.h"
 #include "horde/engine/horde.h"
 #include "horde/questions/horde_file.h"
 #include "horde/robots/robot.h"
 
-namespace horde::experiments {
-// Defined in src/experiments/horde_spinning_control.cc.
-void stacked_action_values(const FeatureSet& set, const std::vector<bool>& shared, SparseView x,
-                           std::span<const double> w, std::span<double> q);
-std::size_t greedy_action(std::span<const double> q);
-void biased_random_probabilities(int previous, double repeat, std::span<double> probs);
-double steps_to_reach(std::span<const double> steps, std::span<const double> scores,
-                      double target);
-Result<HordeSpec> spinning_question(HordeSpec spec);
-}  // namespace horde::experiments
-
 namespace horde {
 namespace {
 
-using experiments::biased_random_probabilities;
-using experiments::greedy_action;
-using experiments::stacked_action_values;
-using experiments::steps_to_reach;
+using experiments::ActionValues;
+using experiments::spinning_control::biased_random_probabilities;
+using experiments::spinning_control::steps_to_reach;
 
 TEST(HordeSpinningControl, BehaviourRepeatsThePreviousActionTwoThirdsOfTheTime) {
   std::vector<double> p(3);
@@ -49,13 +39,6 @@ TEST(HordeSpinningControl, BehaviourRepeatsThePreviousActionTwoThirdsOfTheTime) 
   for (double v : p) EXPECT_DOUBLE_EQ(v, 1.0 / 3.0);
   biased_random_probabilities(2, 0.0, p);  // no bias: uniform
   for (double v : p) EXPECT_DOUBLE_EQ(v, 1.0 / 3.0);
-}
-
-TEST(HordeSpinningControl, GreedyTakesTheLowestIndexAmongTiesAndNeverNaN) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(greedy_action(std::vector<double>{1.0, 3.0, 3.0}), 1u);
-  EXPECT_EQ(greedy_action(std::vector<double>{0.0, 0.0, 0.0}), 0u);
-  EXPECT_EQ(greedy_action(std::vector<double>{nan, -2.0, -1.0}), 2u);
 }
 
 // x(s) = tiles (one tiling of 4 over [0, 4)) + a last-action one-hot of 2
@@ -79,9 +62,11 @@ TEST(HordeSpinningControl, ActionValuesFollowTheEnginesStacking) {
   // The tile of 2.5 (the IHT's first tile: index 0), the bias (block index 4),
   // the previous action 1 (shared index 1).
   std::vector<double> q(2);
-  stacked_action_values(set, shared, x.view(), w, q);
+  ActionValues values = ActionValues::create(set, shared, 2).value();
+  values.compute(x.view(), w, q);
   EXPECT_DOUBLE_EQ(q[0], w[0] + w[4] + w[11]);
   EXPECT_DOUBLE_EQ(q[1], w[5] + w[9] + w[11]);
+  EXPECT_EQ(values.greedy(x.view(), w), 1u);  // w grows with the index
 }
 
 // The greedy policy rebuilt from Horde::weights() and a mirror feature set
@@ -123,12 +108,14 @@ TEST(HordeSpinningControl, RebuiltActionValuesReproduceTheEnginesValues) {
   horde->observe(obs);
   mirror.compute(obs, previous, &x);
   std::size_t nonzero = 0;
+  ActionValues values = ActionValues::create(mirror, fs.shared, 3).value();
   for (std::size_t k = 0; k < horde->n_demons(); ++k) {
     const std::vector<double> w = horde->weights(k);
     ASSERT_EQ(w.size(), 6148u);
-    stacked_action_values(mirror, fs.shared, x.view(), w, q);
+    values.compute(x.view(), w, q);
     const double engine = horde->values()[k];
-    EXPECT_NEAR(q[greedy_action(q)], engine, 1e-9 * (1.0 + std::abs(engine))) << spec.demons[k].name;
+    EXPECT_NEAR(q[values.greedy(x.view(), w)], engine, 1e-9 * (1.0 + std::abs(engine)))
+        << spec.demons[k].name;
     if (engine != 0.0) ++nonzero;
   }
   EXPECT_GE(nonzero, 6u);  // the check compared values that had been learned
@@ -140,7 +127,7 @@ TEST(HordeSpinningControl, QuestionNormalisesRewardsAndStepSizes) {
   const HordeSpec file =
       load_horde_file(std::string(HORDE_SOURCE_DIR) + "/examples/hordes/spinning_control.toml")
           .value();
-  const Result<HordeSpec> q = experiments::spinning_question(file);
+  const Result<HordeSpec> q = experiments::spinning_control::spinning_question(file);
   ASSERT_TRUE(q.ok()) << q.status().message();
   ASSERT_EQ(q.value().demons.size(), 8u);
   for (const DemonSpec& d : q.value().demons) {

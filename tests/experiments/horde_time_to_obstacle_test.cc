@@ -11,17 +11,9 @@
 #include <vector>
 
 #include "experiments/experiments.h"
+#include "experiments/horde_time_to_obstacle.h"
 
 namespace horde::experiments {
-
-// Defined in src/experiments/horde_time_to_obstacle.cc.
-namespace time_to_obstacle {
-int cycle_phase(std::uint64_t t);
-std::vector<std::int64_t> region_entries(std::span<const double> ir0,
-                                         std::span<const int> actions, int forward, double lo,
-                                         double hi);
-}  // namespace time_to_obstacle
-
 namespace {
 
 using time_to_obstacle::cycle_phase;

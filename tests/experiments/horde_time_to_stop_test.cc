@@ -12,17 +12,9 @@
 #include <vector>
 
 #include "experiments/experiments.h"
+#include "experiments/horde_time_to_stop.h"
 
 namespace horde::experiments {
-
-// Defined in src/experiments/horde_time_to_stop.cc.
-namespace time_to_stop {
-bool resting(std::uint64_t t);
-int surface_of_visit(std::size_t v, std::size_t first_switch, std::size_t second_switch);
-double mean_abs_error(std::span<const double> prediction, std::span<const double> ret,
-                      std::size_t from, std::size_t to);
-}  // namespace time_to_stop
-
 namespace {
 
 using time_to_stop::mean_abs_error;

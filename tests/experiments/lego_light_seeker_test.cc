@@ -14,18 +14,9 @@
 
 #include "experiments/common.h"
 #include "experiments/experiments.h"
+#include "experiments/lego/lego.h"
 
 namespace horde::experiments {
-
-// Defined in src/experiments/lego_light_seeker.cc.
-namespace lego {
-std::size_t hand_coded_action(std::span<const double> left_middle_right);
-double best_three_average(std::span<const double> steps_per_episode);
-Result<std::vector<double>> q_learning_step(std::span<const double> w,
-                                            std::span<const double> s_t, std::size_t a_t,
-                                            double r_tp1, std::span<const double> s_tp1,
-                                            double gamma_tp1);
-}  // namespace lego
 
 namespace {
 

@@ -13,27 +13,13 @@
 #include <utility>
 #include <vector>
 
+#include "experiments/collision/collision.h"
 #include "experiments/common.h"
 #include "experiments/experiments.h"
 #include "horde/experiments/experiment.h"
 #include "horde/experiments/sweep.h"
 #include "horde/features/feature_set.h"
 #include "horde/robots/robot.h"
-
-// Defined in src/experiments/thesis_collision.cc, for these tests.
-namespace horde::experiments::collision {
-double excursion_return(std::span<const double> signal, std::span<const double> gamma);
-std::vector<std::pair<int, int>> random_pixels(std::uint64_t seed, int width, int height,
-                                               std::size_t n);
-std::pair<double, double> abtd_psi(std::span<const double> pi, std::span<const double> b);
-std::vector<std::array<std::size_t, 6>> run_cycles(const SweepRunData& data);
-std::vector<double> sample_returns(const SweepRunData& data);
-std::size_t feature_count(const SweepRunData& data);
-std::vector<std::vector<FeatureIndex>> recorded_features(const SweepRunData& data);
-std::size_t learning_steps(const SweepRunData& data);
-Result<std::shared_ptr<const SweepRunData>> prepare_excursions(std::uint64_t seed,
-                                                               std::size_t excursions);
-}  // namespace horde::experiments::collision
 
 namespace horde {
 namespace {
@@ -80,12 +66,12 @@ TEST(ThesisCollision, AbtdPsiComesFromThePoliciesProbabilities) {
   // forward and 0.1 for left, so psi0 = 1 / 1 and psi_max = 1 / 0.1
   // (docs/learners.md, after Mahmood et al. 2017).
   const std::vector<double> pi = {1.0, 0.0}, b = {0.9, 0.1};
-  const auto [psi0, psi_max] = col::abtd_psi(pi, b);
+  const auto [psi0, psi_max] = experiments::abtd_psi(pi, b);
   EXPECT_DOUBLE_EQ(psi0, 1.0);
   EXPECT_DOUBLE_EQ(psi_max, 10.0);
   // An action neither policy takes does not count.
   const std::vector<double> pi3 = {1.0, 0.0, 0.0}, b3 = {0.5, 0.5, 0.0};
-  EXPECT_DOUBLE_EQ(col::abtd_psi(pi3, b3).second, 2.0);
+  EXPECT_DOUBLE_EQ(experiments::abtd_psi(pi3, b3).second, 2.0);
 }
 
 TEST(ThesisCollision, RandomPixelsAreDistinctAndDeterministic) {

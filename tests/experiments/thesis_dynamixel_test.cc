@@ -3,7 +3,7 @@
 // probabilities and ratios, the evaluation samples' returns, the MSRE, one
 // cell's learning curve, and the quick experiment's finding (the MSRE of each
 // learner's best setting falls over training).
-#include "experiments/thesis_dynamixel.h"
+#include "experiments/dynamixel/dynamixel.h"
 
 #include <gtest/gtest.h>
 

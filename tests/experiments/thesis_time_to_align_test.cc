@@ -14,20 +14,9 @@
 #include <vector>
 
 #include "experiments/experiments.h"
+#include "experiments/time_to_align/time_to_align.h"
 #include "horde/features/sparse_vector.h"
 #include "horde/robots/robot.h"
-
-// The experiment's internal pieces, defined in
-// src/experiments/thesis_time_to_align.cc (it has no header of its own).
-namespace horde::experiments::time_to_align {
-double behaviour_probability(int previous, std::size_t action, std::size_t n_actions);
-double trajectory_return(std::span<const double> cumulants, std::span<const double> gammas);
-std::vector<double> test_start_headings();
-Result<double> orientation_of_heading(double heading);
-Result<std::pair<std::vector<std::vector<FeatureIndex>>, std::size_t>> phi_of_orientation(
-    std::span<const double> orientations);
-Result<std::vector<double>> baseline_returns(bool random, std::uint64_t seed, std::size_t repeats);
-}  // namespace horde::experiments::time_to_align
 
 namespace horde {
 namespace {

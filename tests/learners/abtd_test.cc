@@ -167,12 +167,7 @@ TEST(ABTDGroup, GroupEqualsSeparateDemons) {
   std::vector<std::unique_ptr<ABTD<double, SparseTrace>>> alone;
   for (int k = 0; k < 3; ++k)
     alone.push_back(std::make_unique<ABTD<double, SparseTrace>>(6, 1, p, TraceOptions{}));
-  testing::RandomTrajectory traj({.n_demons = 3}, 3);
-  for (int step = 0; step < 200; ++step) {
-    const testing::RandomStep& s = traj.next();
-    group.update(s.t, s.C, s.Z);
-    for (int k = 0; k < 3; ++k) alone[k]->update(s.t, s.C[k], s.Z[k]);
-  }
+  testing::LearnGroupAndAlone({.n_demons = 3}, 3, 200, group, alone);
   for (std::size_t k = 0; k < 3; ++k)
     for (std::size_t i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(group.w()(i, k), alone[k]->w()(i, 0));
 }

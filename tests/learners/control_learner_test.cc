@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "horde/learners/control_registry.h"
 #include "horde/learners/greedy_abq.h"
@@ -14,6 +16,7 @@
 #include "horde/learners/registry.h"
 #include "horde/learners/watkins_q_lambda.h"
 #include "horde/traces/sparse_trace.h"
+#include "horde/util/argmax.h"
 #include "learners/control_problems.h"
 
 namespace horde {
@@ -57,6 +60,38 @@ TEST(ControlLearnerTest, GreedyActionBreaksTiesAtTheLowestIndex) {
   EXPECT_TRUE(std::isnan(q[0]));
   EXPECT_EQ(q[1], 0.5);
   EXPECT_EQ(q[3], 0.75);
+}
+
+// Many actions (more than greedy_action takes at once): the same choice as
+// argmax over all of q, across the places where it splits them.
+TEST(ControlLearnerTest, GreedyActionOverManyActionsIsArgmax) {
+  constexpr std::size_t kActions = 40;
+  auto made = make_control_learner<double>(ValidSpec("q"), kActions, kActions);
+  ASSERT_TRUE(made.ok());
+  ControlLearner<double>& l = *made.value();
+  std::vector<SparseVector> x;
+  for (std::size_t a = 0; a < kActions; ++a) x.push_back(Binary({static_cast<FeatureIndex>(a)}));
+  const std::vector<SparseView> phi(x.begin(), x.end());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // {action: value}; the rest 0. Each case names the action argmax picks.
+  const std::vector<std::pair<std::vector<std::pair<std::size_t, double>>, std::size_t>> cases = {
+      {{}, 0},                                // all tie
+      {{{17, 1.0}, {33, 1.0}}, 17},           // a tie across parts: the lower
+      {{{15, 1.0}, {16, 1.0}}, 15},           // a tie at the boundary
+      {{{3, 1.0}, {39, 2.0}}, 39},            // the last
+      {{{0, nan}, {20, -1.0}}, 1},            // NaN never wins; 0 beats -1
+      {{{20, 5.0}, {35, nan}, {5, 4.0}}, 20}  // NaN in a later part
+  };
+  for (const auto& [values, want] : cases) {
+    l.w().fill(0.0);
+    for (const auto& [a, v] : values) l.w()(a, 0) = v;
+    std::vector<double> q(kActions);
+    l.action_values(phi, q);
+    EXPECT_EQ(argmax(q), want);
+    EXPECT_EQ(l.greedy_action(phi), want);
+  }
+  for (std::size_t a = 0; a < kActions; ++a) l.w()(a, 0) = nan;
+  EXPECT_EQ(l.greedy_action(phi), 0u) << "all NaN";
 }
 
 // The learners that judge "A_t is greedy" use the same tie rule as greedy_action:

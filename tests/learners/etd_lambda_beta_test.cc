@@ -141,12 +141,7 @@ TEST(ETDLambdaBetaProperties, ZeroBetaEqualsTD) {
   p.beta = 0.0;
   ETDLambdaBeta<double, SparseTrace> etdb(6, 1, p, TraceOptions{});
   TDLambda<double, SparseTrace> td(6, 1, p, TraceOptions{});
-  testing::RandomTrajectory traj({}, 13);
-  for (int step = 0; step < 400; ++step) {
-    const testing::RandomStep& s = traj.next();
-    etdb.update(s.t, s.C, s.Z);
-    td.update(s.t, s.C, s.Z);
-  }
+  testing::LearnSideBySide({}, 13, 400, etdb, td);
   for (std::size_t i = 0; i < 6; ++i)
     EXPECT_NEAR(etdb.w()(i, 0), td.w()(i, 0), 1e-12 * (1 + std::abs(td.w()(i, 0)))) << i;
 }
@@ -180,12 +175,7 @@ TEST(ETDLambdaBetaGroup, GroupEqualsSeparateDemons) {
   std::vector<std::unique_ptr<ETDLambdaBeta<double, SparseTrace>>> alone;
   for (int k = 0; k < 3; ++k)
     alone.push_back(std::make_unique<ETDLambdaBeta<double, SparseTrace>>(6, 1, p, TraceOptions{}));
-  testing::RandomTrajectory traj({.n_demons = 3, .random_interest = true}, 3);
-  for (int step = 0; step < 200; ++step) {
-    const testing::RandomStep& s = traj.next();
-    group.update(s.t, s.C, s.Z);
-    for (int k = 0; k < 3; ++k) alone[k]->update(s.t, s.C[k], s.Z[k]);
-  }
+  testing::LearnGroupAndAlone({.n_demons = 3, .random_interest = true}, 3, 200, group, alone);
   for (std::size_t k = 0; k < 3; ++k)
     for (std::size_t i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(group.w()(i, k), alone[k]->w()(i, 0));
 }

@@ -8,8 +8,6 @@
 #include <type_traits>
 #include <vector>
 
-#include "horde/learners/gtd_lambda.h"
-#include "horde/learners/td_lambda.h"
 #include "horde/traces/dense_trace.h"
 #include "horde/traces/sparse_trace.h"
 #include "learners/thesis_random_steps.h"
@@ -19,8 +17,6 @@
 namespace horde {
 namespace {
 
-using testing::Binary;
-using testing::Real;
 using testing::ExpectWH;
 using testing::Tolerance;
 
@@ -37,12 +33,10 @@ TYPED_TEST_SUITE(GTD2LambdaTest, Variants);
 // step 3: x=c x'=a g=0.9 g'=0.9 rho=0   C=0.5
 // step 4: x=a x'=b g=0.9 g'=0   rho=0.5 C=0.25 Z=2   (the episode ends)
 TYPED_TEST(GTD2LambdaTest, FourStepsByHand) {
-  LearnerParams p;
-  p.alpha = 0.1;
-  p.alpha_h = 0.2;
-  TypeParam l(3, 1, p, TraceOptions{.threshold = 0.0});
+  const testing::HandStepProblem hp;
+  TypeParam l(3, 1, hp.params, hp.trace);
   const double tol = Tolerance(l);
-  const SparseVector a = Binary({0, 1}), b = Real({{1, 0.5}, {2, 2.0}}), c = Binary({2});
+  const SparseVector &a = hp.a, &b = hp.b, &c = hp.c;
 
   // Step 1: w = h = 0.
   const double delta1 = 1.0 + 0.9 * 0.0 - 0.0;
@@ -120,23 +114,6 @@ TEST(GTD2LambdaProperties, ZeroSecondStepSizeLeavesWFixed) {
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(l.w()(i, 0), 0.1 * static_cast<double>(i) - 0.2);
 }
 
-// The GTD family's reduction (docs/learners.md): GTD(lambda) with alpha_h = 0
-// keeps h = 0, so its correction vanishes and it is TD(lambda) exactly.
-TEST(GTD2LambdaProperties, GTDWithZeroSecondStepSizeEqualsTD) {
-  LearnerParams p;
-  p.alpha = 0.05;
-  p.alpha_h = 0.0;
-  GTDLambda<double, SparseTrace> gtd(6, 1, p, TraceOptions{});
-  TDLambda<double, SparseTrace> td(6, 1, p, TraceOptions{});
-  testing::RandomTrajectory traj({}, 11);
-  for (int step = 0; step < 400; ++step) {
-    const testing::RandomStep& s = traj.next();
-    gtd.update(s.t, s.C, s.Z);
-    td.update(s.t, s.C, s.Z);
-  }
-  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(gtd.w()(i, 0), td.w()(i, 0));
-}
-
 // A group of demons sharing one trace equals the same demons learned apart.
 TEST(GTD2LambdaGroup, GroupEqualsSeparateDemons) {
   LearnerParams p;
@@ -146,12 +123,7 @@ TEST(GTD2LambdaGroup, GroupEqualsSeparateDemons) {
   std::vector<std::unique_ptr<GTD2Lambda<double, SparseTrace>>> alone;
   for (int k = 0; k < 3; ++k)
     alone.push_back(std::make_unique<GTD2Lambda<double, SparseTrace>>(6, 1, p, TraceOptions{}));
-  testing::RandomTrajectory traj({.n_demons = 3}, 3);
-  for (int step = 0; step < 200; ++step) {
-    const testing::RandomStep& s = traj.next();
-    group.update(s.t, s.C, s.Z);
-    for (int k = 0; k < 3; ++k) alone[k]->update(s.t, s.C[k], s.Z[k]);
-  }
+  testing::LearnGroupAndAlone({.n_demons = 3}, 3, 200, group, alone);
   std::vector<double> hg(18), ha(6);
   group.copy_h(hg);
   for (std::size_t k = 0; k < 3; ++k) {

@@ -9,7 +9,21 @@
 #include <type_traits>
 #include <vector>
 
+#include "horde/features/sparse_vector.h"
+#include "horde/learners/learner_params.h"
+#include "horde/traces/trace_options.h"
+#include "support/test_util.h"
+
 namespace horde::testing {
+
+// The problem of the gradient learners' four steps by hand: alpha = 0.1,
+// alpha_h = 0.2, a trace that keeps every non-zero entry, and three features
+//   a = [1, 1, 0] (binary), b = [0, 0.5, 2] (real), c = [0, 0, 1] (binary).
+struct HandStepProblem {
+  LearnerParams params{.alpha = 0.1, .alpha_h = 0.2};
+  TraceOptions trace{.threshold = 0.0};
+  SparseVector a = Binary({0, 1}), b = Real({{1, 0.5}, {2, 2.0}}), c = Binary({2});
+};
 
 // Tolerance of a hand computation for the learner's weight precision.
 template <typename L>

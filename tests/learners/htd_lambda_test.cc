@@ -19,8 +19,6 @@
 namespace horde {
 namespace {
 
-using testing::Binary;
-using testing::Real;
 using testing::ExpectWH;
 using testing::Tolerance;
 
@@ -37,12 +35,10 @@ TYPED_TEST_SUITE(HTDLambdaTest, Variants);
 // step 3: x=c x'=a g=0.9 g'=0.9 rho=0   C=0.5
 // step 4: x=a x'=b g=0.9 g'=0   rho=0.5 C=0.25 Z=2   (the episode ends)
 TYPED_TEST(HTDLambdaTest, FourStepsByHand) {
-  LearnerParams p;
-  p.alpha = 0.1;
-  p.alpha_h = 0.2;
-  TypeParam l(3, 1, p, TraceOptions{.threshold = 0.0});
+  const testing::HandStepProblem hp;
+  TypeParam l(3, 1, hp.params, hp.trace);
   const double tol = Tolerance(l);
-  const SparseVector a = Binary({0, 1}), b = Real({{1, 0.5}, {2, 2.0}}), c = Binary({2});
+  const SparseVector &a = hp.a, &b = hp.b, &c = hp.c;
 
   // Step 1: w = h = 0, so both corrections vanish.
   const double delta1 = 1.0 + 0.9 * 0.0 - 0.0;
@@ -131,12 +127,7 @@ TEST(HTDLambdaProperties, OnPolicyEqualsTD) {
   p.alpha_h = 0.1;
   HTDLambda<double, SparseTrace> htd(6, 1, p, TraceOptions{});
   TDLambda<double, SparseTrace> td(6, 1, p, TraceOptions{});
-  testing::RandomTrajectory traj({.on_policy = true}, 5);
-  for (int step = 0; step < 400; ++step) {
-    const testing::RandomStep& s = traj.next();
-    htd.update(s.t, s.C, s.Z);
-    td.update(s.t, s.C, s.Z);
-  }
+  testing::LearnSideBySide({.on_policy = true}, 5, 400, htd, td);
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(htd.w()(i, 0), td.w()(i, 0)) << i;
 }
 
@@ -147,12 +138,7 @@ TEST(HTDLambdaProperties, OffPolicyDiffersFromTD) {
   p.alpha_h = 0.1;
   HTDLambda<double, SparseTrace> htd(6, 1, p, TraceOptions{});
   TDLambda<double, SparseTrace> td(6, 1, p, TraceOptions{});
-  testing::RandomTrajectory traj({.pi_hi = 0.5}, 5);
-  for (int step = 0; step < 100; ++step) {
-    const testing::RandomStep& s = traj.next();
-    htd.update(s.t, s.C, s.Z);
-    td.update(s.t, s.C, s.Z);
-  }
+  testing::LearnSideBySide({.pi_hi = 0.5}, 5, 100, htd, td);
   double diff = 0.0;
   for (std::size_t i = 0; i < 6; ++i) diff += std::abs(htd.w()(i, 0) - td.w()(i, 0));
   EXPECT_GT(diff, 1e-3);
@@ -167,12 +153,7 @@ TEST(HTDLambdaGroup, GroupEqualsSeparateDemons) {
   std::vector<std::unique_ptr<HTDLambda<double, SparseTrace>>> alone;
   for (int k = 0; k < 3; ++k)
     alone.push_back(std::make_unique<HTDLambda<double, SparseTrace>>(6, 1, p, TraceOptions{}));
-  testing::RandomTrajectory traj({.n_demons = 3}, 3);
-  for (int step = 0; step < 200; ++step) {
-    const testing::RandomStep& s = traj.next();
-    group.update(s.t, s.C, s.Z);
-    for (int k = 0; k < 3; ++k) alone[k]->update(s.t, s.C[k], s.Z[k]);
-  }
+  testing::LearnGroupAndAlone({.n_demons = 3}, 3, 200, group, alone);
   std::vector<double> hg(18), ha(6);
   group.copy_h(hg);
   for (std::size_t k = 0; k < 3; ++k) {

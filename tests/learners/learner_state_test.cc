@@ -1,4 +1,4 @@
-// Checkpointable learning state (learner_state.h): every learner of the
+// Checkpointable learning state (state/state_visitor.h): every learner of the
 // registry, with float and double weights and sparse and dense traces, is
 // saved mid-stream to a checkpoint file, loaded into a fresh learner, and the
 // two then take the same steps and must stay bit-identical. A harness check

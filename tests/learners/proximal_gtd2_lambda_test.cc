@@ -19,8 +19,6 @@
 namespace horde {
 namespace {
 
-using testing::Binary;
-using testing::Real;
 using testing::ExpectWH;
 using testing::Tolerance;
 
@@ -44,12 +42,10 @@ double Dot3(const double (&u)[3], const double (&v)[3]) {
 // step 4: x=A  x'=B  g=0.9 g'=0   rho=0.5 C=0.25 Z=2   (the episode ends)
 // The half step is written out literally: w_mid and h_mid as vectors.
 TYPED_TEST(ProximalGTD2LambdaTest, FourStepsByHand) {
-  LearnerParams p;
-  p.alpha = 0.1;
-  p.alpha_h = 0.2;
-  TypeParam l(3, 1, p, TraceOptions{.threshold = 0.0});
+  const testing::HandStepProblem hp;
+  TypeParam l(3, 1, hp.params, hp.trace);
   const double tol = Tolerance(l);
-  const SparseVector a = Binary({0, 1}), b = Real({{1, 0.5}, {2, 2.0}}), c = Binary({2});
+  const SparseVector &a = hp.a, &b = hp.b, &c = hp.c;
   const double A[3] = {1.0, 1.0, 0.0}, B[3] = {0.0, 0.5, 2.0}, Cc[3] = {0.0, 0.0, 1.0};
   const double w0[3] = {0.0, 0.0, 0.0}, h0[3] = {0.0, 0.0, 0.0};
 
@@ -238,12 +234,7 @@ TEST(ProximalGTD2LambdaGroup, GroupEqualsSeparateDemons) {
   for (int k = 0; k < 3; ++k)
     alone.push_back(
         std::make_unique<ProximalGTD2Lambda<double, SparseTrace>>(6, 1, p, TraceOptions{}));
-  testing::RandomTrajectory traj({.n_demons = 3}, 3);
-  for (int step = 0; step < 200; ++step) {
-    const testing::RandomStep& s = traj.next();
-    group.update(s.t, s.C, s.Z);
-    for (int k = 0; k < 3; ++k) alone[k]->update(s.t, s.C[k], s.Z[k]);
-  }
+  testing::LearnGroupAndAlone({.n_demons = 3}, 3, 200, group, alone);
   std::vector<double> hg(18), ha(6);
   group.copy_h(hg);
   for (std::size_t k = 0; k < 3; ++k) {

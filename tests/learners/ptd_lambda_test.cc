@@ -292,12 +292,7 @@ TEST(PTDLambdaProperties, OnPolicyEqualsTD) {
   p.alpha = 0.05;
   PTDLambda<double, SparseTrace> ptd(6, 1, p, TraceOptions{});
   TDLambda<double, SparseTrace> td(6, 1, p, TraceOptions{});
-  testing::RandomTrajectory traj({.on_policy = true}, 5);
-  for (int step = 0; step < 400; ++step) {
-    const testing::RandomStep& s = traj.next();
-    ptd.update(s.t, s.C, s.Z);
-    td.update(s.t, s.C, s.Z);
-  }
+  testing::LearnSideBySide({.on_policy = true}, 5, 400, ptd, td);
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(ptd.w()(i, 0), td.w()(i, 0)) << i;
 }
 
@@ -307,12 +302,7 @@ TEST(PTDLambdaProperties, OffPolicyDiffersFromTD) {
   p.alpha = 0.05;
   PTDLambda<double, SparseTrace> ptd(6, 1, p, TraceOptions{});
   TDLambda<double, SparseTrace> td(6, 1, p, TraceOptions{});
-  testing::RandomTrajectory traj({}, 5);
-  for (int step = 0; step < 100; ++step) {
-    const testing::RandomStep& s = traj.next();
-    ptd.update(s.t, s.C, s.Z);
-    td.update(s.t, s.C, s.Z);
-  }
+  testing::LearnSideBySide({}, 5, 100, ptd, td);
   double diff = 0.0;
   for (std::size_t i = 0; i < 6; ++i) diff += std::abs(ptd.w()(i, 0) - td.w()(i, 0));
   EXPECT_GT(diff, 1e-3);
@@ -373,12 +363,7 @@ TEST(PTDLambdaGroup, GroupEqualsSeparateDemons) {
   std::vector<std::unique_ptr<PTDLambda<double, SparseTrace>>> alone;
   for (int k = 0; k < 3; ++k)
     alone.push_back(std::make_unique<PTDLambda<double, SparseTrace>>(6, 1, p, TraceOptions{}));
-  testing::RandomTrajectory traj({.n_demons = 3}, 3);
-  for (int step = 0; step < 300; ++step) {
-    const testing::RandomStep& s = traj.next();
-    group.update(s.t, s.C, s.Z);
-    for (int k = 0; k < 3; ++k) alone[k]->update(s.t, s.C[k], s.Z[k]);
-  }
+  testing::LearnGroupAndAlone({.n_demons = 3}, 3, 300, group, alone);
   std::vector<double> hg(18), ha(6);
   group.copy_h(hg);
   for (std::size_t k = 0; k < 3; ++k) {

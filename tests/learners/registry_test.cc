@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <set>
+#include <span>
+#include <string_view>
+#include <vector>
 
 namespace horde {
 namespace {
@@ -22,6 +25,49 @@ TEST(Registry, EveryLearnerOfThePapersIsThere) {
   }
   EXPECT_EQ(find_learner("tdc"), find_learner("gtd"));
   EXPECT_EQ(find_learner("nonsense"), nullptr);
+}
+
+// learners(), and so `horde learn --help` and horde.learners() in Python,
+// list prediction learners first, in documentation order.
+TEST(Registry, LearnersInDocumentationOrderWithWhatTheyRead) {
+  struct Row {
+    std::string_view name;
+    std::vector<std::string_view> uses;
+  };
+  const std::vector<Row> want = {
+      {"td", {"alpha"}},
+      {"gtd", {"alpha", "alpha_h"}},
+      {"gtd2", {"alpha", "alpha_h"}},
+      {"htd", {"alpha", "alpha_h"}},
+      {"pgtd", {"alpha", "alpha_h"}},
+      {"pgtd2", {"alpha", "alpha_h"}},
+      {"etd", {"alpha"}},
+      {"etdb", {"alpha", "beta"}},
+      {"abtd", {"alpha", "zeta", "psi0", "psi_max"}},
+      {"ptd", {"alpha"}},
+      {"tb", {"alpha"}},
+      {"vtrace", {"alpha", "rho_bar", "c_bar"}},
+      {"totd", {"alpha"}},
+      {"togtd", {"alpha", "alpha_h"}},
+      {"tdrc", {"alpha", "alpha_h", "tdrc_beta"}},
+      {"gq", {"alpha", "alpha_h"}},
+      {"greedy-gq", {"alpha", "alpha_h"}},
+      {"q", {"alpha"}},
+      {"watkins-q", {"alpha"}},
+      {"greedy-abq", {"alpha", "zeta", "psi0", "psi_max"}},
+      {"sarsa", {"alpha"}},
+      {"expected-sarsa", {"alpha", "epsilon"}},
+  };
+  const std::span<const LearnerInfo> all = learners();
+  ASSERT_EQ(all.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(all[i].name, want[i].name) << i;
+    EXPECT_EQ(std::vector<std::string_view>(all[i].uses.begin(), all[i].uses.end()), want[i].uses)
+        << want[i].name;
+    EXPECT_EQ(all[i].control, i >= 15) << want[i].name;
+    for (std::string_view field : want[i].uses) EXPECT_TRUE(uses_param(all[i], field));
+    EXPECT_FALSE(uses_param(all[i], "lambda")) << want[i].name;
+  }
 }
 
 TEST(Registry, NamesAndAliasesAreUnique) {

@@ -7,6 +7,7 @@
 #define HORDE_TESTS_LEARNERS_THESIS_RANDOM_STEPS_H_
 
 #include <cstddef>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -102,6 +103,31 @@ class RandomTrajectory {
   bool first_ = true;
   RandomStep step_;
 };
+
+// Feeds `steps` steps of one trajectory to every learner, each with all of the
+// step's cumulants (so each has options.n_demons demons).
+template <typename... Learners>
+void LearnSideBySide(const TrajectoryOptions& options, unsigned seed, int steps,
+                     Learners&... learners) {
+  RandomTrajectory traj(options, seed);
+  for (int step = 0; step < steps; ++step) {
+    const RandomStep& s = traj.next();
+    (learners.update(s.t, s.C, s.Z), ...);
+  }
+}
+
+// Feeds `steps` steps of one trajectory to `group`, a learner of all
+// options.n_demons demons, and demon k's cumulant alone to alone[k].
+template <typename Group, typename Alone>
+void LearnGroupAndAlone(const TrajectoryOptions& options, unsigned seed, int steps, Group& group,
+                        std::vector<std::unique_ptr<Alone>>& alone) {
+  RandomTrajectory traj(options, seed);
+  for (int step = 0; step < steps; ++step) {
+    const RandomStep& s = traj.next();
+    group.update(s.t, s.C, s.Z);
+    for (std::size_t k = 0; k < alone.size(); ++k) alone[k]->update(s.t, s.C[k], s.Z[k]);
+  }
+}
 
 }  // namespace horde::testing
 

@@ -62,6 +62,29 @@ def test_sources_dict_text_and_file(tmp_path):
     assert by_dict.counters["updates"] == 199
 
 
+def test_counters_count_clamped_and_nonfinite_steps():
+    # "double": gamma = 2 x, above 1 (clamped) where x > 0.5. "root": cumulant
+    # sqrt(x - 0.5), NaN where x < 0.5; a step into such a state is not
+    # learned, and counted, when the step before it could have been.
+    spec = dict(SMALL, signal=[{"name": "x"}, {"name": "y"}], demon=[
+        {"name": "double", "policy": "u", "features": "f", "cumulant": "x", "gamma": "2 * x",
+         "lambda": 0.5, "learner": {"algorithm": "td", "alpha": 0.05}},
+        {"name": "root", "policy": "u", "features": "f", "cumulant": "sqrt(x - 0.5)",
+         "gamma": 0.5, "lambda": 0.5, "learner": {"algorithm": "td", "alpha": 0.05}},
+    ])
+    h = horde.Horde(spec=spec)
+    assert h.counters["clamped"] == 0 and h.counters["nonfinite"] == 0
+    #   x:      0.6  0.3  0.2  0.7  0.4  0.9  0.8  0.1
+    #   clamp:   1    .    .    1    .    1    1    .    -> 4
+    #   root:   ok   NaN  NaN  ok   NaN  ok   ok   NaN  -> 3 steps not learned
+    #           (0.3 after 0.6, 0.4 after 0.7, 0.1 after 0.8; 0.2 follows a NaN)
+    for x in [0.6, 0.3, 0.2, 0.7, 0.4, 0.9, 0.8, 0.1]:
+        h.step([x, 0.5], 0, 0.5)
+    assert h.counters["clamped"] == 4
+    assert h.counters["nonfinite"] == 3
+    assert h.counters["observations"] == 8
+
+
 def test_builtin_hordes():
     assert "critterbot.toml" in horde.builtin_hordes()
     h = horde.Horde(builtin="critterbot.toml")

@@ -134,6 +134,72 @@ TEST(Report, DrawsPlotsInARelativeDirectory) {
   EXPECT_TRUE(std::filesystem::exists(root / "rel" / "out" / "c.png"));
 }
 
+// The figures of a run report: panels, comparisons in `where`, a weight
+// column, dense or sparse points, horizontal bars, a legend outside.
+TEST(Report, DrawsPanelsBarsAndComparisonsAndSaysWhatWasDrawn) {
+  if (!HaveMatplotlib()) GTEST_SKIP() << "matplotlib is not installed for /usr/bin/python3";
+  const std::filesystem::path dir = FreshDir("report_panels");
+  Report report = Report::create(dir.string(), "Panels").value();
+  Table r({"demon", "step", "prediction", "return", "weight"});
+  for (int s = 0; s < 300; ++s) {
+    r.add({std::string("a"), static_cast<double>(s), 1.0, 2.0, 1.0});
+    if (s % 10 == 0)
+      r.add({std::string("b"), static_cast<double>(s), 1.0, 2.0, s % 20 == 0 ? 1.0 : 0.0});
+  }
+  Table bars({"label", "value"});
+  bars.add({std::string("small"), 0.5});
+  bars.add({std::string("none"), std::numeric_limits<double>::quiet_NaN()});
+  bars.add({std::string("large"), 3.0});
+  ASSERT_TRUE(report.write_csv("r.csv", r).ok());
+  ASSERT_TRUE(report.write_csv("bars.csv", bars).ok());
+  PlotSpec panels{.file = "panels.png", .title = "Two demons"};
+  for (const char* d : {"a", "b"})
+    panels.panels.push_back(
+        {.title = std::string(d) + " ({n} points)",
+         .series = {{.csv = "r.csv", .x = "step", .y = "return",
+                     .where = {std::string("demon=") + d, "step>=100", "weight>0"},
+                     .style = "auto", .times = "weight"}},
+         .xlim = {100, 299}});
+  report.plot(std::move(panels));
+  report.plot({.file = "bars.png",
+               .series = {{.csv = "bars.csv", .x = "value", .y = "label", .style = "barh"}},
+               .vlines = {1.0}});
+  report.plot({.file = "outside.png",
+               .series = {{.csv = "r.csv", .x = "step", .y = "prediction", .split_by = "demon"}},
+               .legend = "outside"});
+  const Status s = report.finish(/*plots=*/true);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_TRUE(report.plots_drawn());
+  for (const char* png : {"panels.png", "bars.png", "outside.png"})
+    EXPECT_GT(std::filesystem::file_size(dir / png), 1000u) << png;
+  // plots.json carries the new fields for a redraw by hand.
+  const std::string json = Slurp(dir / "plots.json");
+  for (const char* key : {"\"panels\"", "\"xlim\"", "\"times\"", "\"legend\"", "step>=100"})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+}
+
+// The conditions and the point count, checked through plot.py itself.
+TEST(Report, PlotScriptFiltersByComparisonsAndCountsThePointsItDrew) {
+  if (!HaveMatplotlib()) GTEST_SKIP() << "matplotlib is not installed for /usr/bin/python3";
+  const std::filesystem::path dir = FreshDir("report_where");
+  Report report = Report::create(dir.string(), "Where").value();
+  Table t({"step", "y", "w"});
+  for (int s = 0; s < 10; ++s) t.add({static_cast<double>(s), 1.0, s % 2 == 0 ? 2.0 : 0.0});
+  ASSERT_TRUE(report.write_csv("t.csv", t).ok());
+  report.plot({.file = "t.png",
+               .title = "{n} points",
+               .series = {{.csv = "t.csv", .x = "step", .y = "y", .where = {"step>=4", "w!=0"}}}});
+  ASSERT_TRUE(report.finish(/*plots=*/true).ok());
+  // Redrawn by hand with a script that prints the title: steps 4, 6, 8.
+  std::string out, err;
+  const std::string cmd = "cd " + dir.string() +
+                          " && /usr/bin/python3 -c \"import json, plot, matplotlib.pyplot as plt; "
+                          "spec = json.load(open('plots.json'))[0]; fig, ax = plt.subplots(); "
+                          "plot.draw_axes(ax, spec); print(ax.get_title())\"";
+  ASSERT_EQ(testing::RunCommand(cmd, &out, &err), 0) << err;
+  EXPECT_EQ(out, "3 points\n");
+}
+
 TEST(Report, APlotOfAMissingColumnFailsNamingTheColumn) {
   if (!HaveMatplotlib()) GTEST_SKIP() << "matplotlib is not installed for /usr/bin/python3";
   const std::filesystem::path dir = FreshDir("report_bad_column");
@@ -147,6 +213,7 @@ TEST(Report, APlotOfAMissingColumnFailsNamingTheColumn) {
   EXPECT_NE(s.message().find("no column \"mrse\""), std::string::npos) << s.message();
   // report.md is still written, and says the plots were not drawn.
   EXPECT_NE(Slurp(dir / "report.md").find("The plots were not drawn"), std::string::npos);
+  EXPECT_FALSE(report.plots_drawn());
 }
 
 }  // namespace

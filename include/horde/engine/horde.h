@@ -111,6 +111,12 @@ class Horde {
   // (probs untouched) when the spec names no behaviour policy.
   // REQUIRES: probs.size() == spec().actions.size(); has_state().
   bool behaviour(std::span<double> probs) const;
+  // Writes policy p's distribution at the current state (a fixed, formula or
+  // demon policy of spec().policies), for a run that behaves by another
+  // policy than [behaviour].
+  // REQUIRES: p < spec().policies.size(); probs.size() == spec().actions.size();
+  // has_state().
+  void policy(std::size_t p, std::span<double> probs) const;
 
   // Every demon's value at the current state S_t (see DemonSpec: v(S_t), or
   // the policy-weighted q for action-value demons); NaN for frozen demons.

@@ -156,7 +156,7 @@ class OnlineReturns {
   // t() goes on counting.
   void abandon_open();
 
-  // Shows the whole state to v, which saves or loads it (learner_state.h):
+  // Shows the whole state to v, which saves or loads it (state/state_visitor.h):
   // "t", "work", the rings "y", "a", "b", "w" (horizon x n_demons), per demon
   // "oldest", "split", "a_back", "b_back", "w_back", and the statistics as
   // "stats_means" (n_demons x 4 doubles: mean_return, mean_prediction,

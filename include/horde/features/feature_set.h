@@ -94,7 +94,7 @@ class FeatureSet {
   // What went wrong, and was recovered, in every compute() so far.
   const FeatureDiagnostics& diagnostics() const { return diagnostics_; }
 
-  // Shows the set's state to v, which saves or loads it (learner_state.h):
+  // Shows the set's state to v, which saves or loads it (state/state_visitor.h):
   // the IHT of each IHT-backed tile coder, as "c<component>/iht_keys",
   // "c<component>/iht_lengths" and "c<component>/iht_overfull" (see
   // TileCoder::visit_state), and the diagnostics counters as "diagnostics"

@@ -54,7 +54,7 @@
 
 namespace horde {
 
-class StateVisitor;  // horde/learners/learner_state.h
+class StateVisitor;  // horde/state/state_visitor.h
 
 // How the inputs of a TileCoder share tilings.
 enum class TilingLayout {
@@ -120,7 +120,7 @@ class TileCoder {
   const tiles3::IHT* iht() const { return iht_ ? &*iht_ : nullptr; }
   tiles3::IHT* mutable_iht() { return iht_ ? &*iht_ : nullptr; }
 
-  // Shows the coder's state to v, which saves or loads it (learner_state.h):
+  // Shows the coder's state to v, which saves or loads it (state/state_visitor.h):
   // for kIHT the IHT's tuples in index order, "iht_keys" (packed) and
   // "iht_lengths", and "iht_overfull"; a loader rebuilds the IHT from them,
   // so old and new readings get the indices they would have got in the coder

@@ -15,12 +15,13 @@
 #define HORDE_LEARNERS_GQ_LAMBDA_H_
 
 #include "horde/learners/control_learner.h"
+#include "horde/learners/second_weights.h"
 #include "horde/traces/trace_options.h"
 
 namespace horde {
 
 template <typename Real, typename Trace>
-class GQLambda final : public ControlLearner<Real> {
+class GQLambda final : public WithSecondWeights<ControlLearner, Real> {
  public:
   // Reads params.alpha and params.alpha_h.
   GQLambda(std::size_t n_features, std::size_t n_actions, const LearnerParams& params,
@@ -31,11 +32,7 @@ class GQLambda final : public ControlLearner<Real> {
   double max_abs_touched(const ActionTransition& t) const override;
   // The base's w, then e, h.
   void visit_state(StateVisitor& v) override;
-  bool has_h() const override { return true; }
-  void copy_h(std::span<double> out) const override;
-  void set_h(std::span<const double> in) override;
 
-  WeightMatrix<Real>& h() { return h_; }
   const Trace& trace() const { return e_; }
 
  private:
@@ -43,7 +40,6 @@ class GQLambda final : public ControlLearner<Real> {
 
   double alpha_, alpha_h_;
   Trace e_;
-  WeightMatrix<Real> h_;  // (n_features x 1)
 };
 
 }  // namespace horde

@@ -17,12 +17,13 @@
 #define HORDE_LEARNERS_GREEDY_GQ_LAMBDA_H_
 
 #include "horde/learners/control_learner.h"
+#include "horde/learners/second_weights.h"
 #include "horde/traces/trace_options.h"
 
 namespace horde {
 
 template <typename Real, typename Trace>
-class GreedyGQLambda final : public ControlLearner<Real> {
+class GreedyGQLambda final : public WithSecondWeights<ControlLearner, Real> {
  public:
   // Reads params.alpha and params.alpha_h.
   GreedyGQLambda(std::size_t n_features, std::size_t n_actions, const LearnerParams& params,
@@ -33,11 +34,7 @@ class GreedyGQLambda final : public ControlLearner<Real> {
   double max_abs_touched(const ActionTransition& t) const override;
   // The base's w, then e, h.
   void visit_state(StateVisitor& v) override;
-  bool has_h() const override { return true; }
-  void copy_h(std::span<double> out) const override;
-  void set_h(std::span<const double> in) override;
 
-  WeightMatrix<Real>& h() { return h_; }
   const Trace& trace() const { return e_; }
 
  private:
@@ -45,7 +42,6 @@ class GreedyGQLambda final : public ControlLearner<Real> {
 
   double alpha_, alpha_h_;
   Trace e_;
-  WeightMatrix<Real> h_;  // (n_features x 1)
 };
 
 }  // namespace horde

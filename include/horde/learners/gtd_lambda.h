@@ -12,12 +12,13 @@
 #include <vector>
 
 #include "horde/learners/prediction_learner.h"
+#include "horde/learners/second_weights.h"
 #include "horde/traces/trace_options.h"
 
 namespace horde {
 
 template <typename Real, typename Trace>
-class GTDLambda final : public PredictionLearner<Real> {
+class GTDLambda final : public WithSecondWeights<PredictionLearner, Real> {
  public:
   // Reads params.alpha and params.alpha_h.
   GTDLambda(std::size_t n_features, std::size_t n_demons, const LearnerParams& params,
@@ -28,11 +29,7 @@ class GTDLambda final : public PredictionLearner<Real> {
   double max_abs_touched(const Transition& t) const override;
   // The base's w, then z, h.
   void visit_state(StateVisitor& v) override;
-  bool has_h() const override { return true; }
-  void copy_h(std::span<double> out) const override;
-  void set_h(std::span<const double> in) override;
 
-  WeightMatrix<Real>& h() { return h_; }
   const Trace& trace() const { return z_; }
 
  private:
@@ -41,7 +38,6 @@ class GTDLambda final : public PredictionLearner<Real> {
 
   double alpha_, alpha_h_;
   Trace z_;
-  WeightMatrix<Real> h_;  // (n_features x n_demons)
   std::vector<double> v_t_, v_tp1_, delta_, zh_, hx_, coef_;  // (n_demons) scratch
 };
 

@@ -23,12 +23,13 @@
 #include <vector>
 
 #include "horde/learners/prediction_learner.h"
+#include "horde/learners/second_weights.h"
 #include "horde/traces/trace_options.h"
 
 namespace horde {
 
 template <typename Real, typename Trace>
-class HTDLambda final : public PredictionLearner<Real> {
+class HTDLambda final : public WithSecondWeights<PredictionLearner, Real> {
  public:
   // Reads params.alpha and params.alpha_h. Both traces are stored as `trace` says.
   HTDLambda(std::size_t n_features, std::size_t n_demons, const LearnerParams& params,
@@ -42,11 +43,7 @@ class HTDLambda final : public PredictionLearner<Real> {
   double max_abs_touched(const Transition& t) const override;
   // The base's w, then z, z_b, h.
   void visit_state(StateVisitor& v) override;
-  bool has_h() const override { return true; }
-  void copy_h(std::span<double> out) const override;
-  void set_h(std::span<const double> in) override;
 
-  WeightMatrix<Real>& h() { return h_; }
   // The off-policy trace z.
   const Trace& trace() const { return z_; }
   // The on-policy (behaviour) trace z_b.
@@ -59,7 +56,6 @@ class HTDLambda final : public PredictionLearner<Real> {
   double alpha_, alpha_h_;
   Trace z_;                                                    // off-policy trace, rho-weighted
   Trace z_b_;                                                  // on-policy trace
-  WeightMatrix<Real> h_;                                       // (n_features x n_demons)
   std::vector<double> v_t_, v_tp1_, delta_, zh_, zbh_, coef_;  // (n_demons) scratch
 };
 

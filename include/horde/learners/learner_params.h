@@ -19,6 +19,10 @@ struct LearnerParams {
   double c_bar = 1.0;    // V-trace: truncation of rho in the trace
   double tdrc_beta = 1.0;  // TDRC: regularisation of h
   double epsilon = 0.0;  // Expected Sarsa: epsilon of the epsilon-greedy target
+
+  // Field by field, by value: the engine lets demons share a unit only when
+  // their parameters are equal (docs/horde.md).
+  bool operator==(const LearnerParams&) const = default;
 };
 
 }  // namespace horde

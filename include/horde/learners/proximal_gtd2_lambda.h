@@ -24,12 +24,13 @@
 #include <vector>
 
 #include "horde/learners/prediction_learner.h"
+#include "horde/learners/second_weights.h"
 #include "horde/traces/trace_options.h"
 
 namespace horde {
 
 template <typename Real, typename Trace>
-class ProximalGTD2Lambda final : public PredictionLearner<Real> {
+class ProximalGTD2Lambda final : public WithSecondWeights<PredictionLearner, Real> {
  public:
   // Reads params.alpha and params.alpha_h.
   ProximalGTD2Lambda(std::size_t n_features, std::size_t n_demons, const LearnerParams& params,
@@ -40,11 +41,7 @@ class ProximalGTD2Lambda final : public PredictionLearner<Real> {
   double max_abs_touched(const Transition& t) const override;
   // The base's w, then z, h (scatter_ is all zero between updates: not state).
   void visit_state(StateVisitor& v) override;
-  bool has_h() const override { return true; }
-  void copy_h(std::span<double> out) const override;
-  void set_h(std::span<const double> in) override;
 
-  WeightMatrix<Real>& h() { return h_; }
   const Trace& trace() const { return z_; }
 
  private:
@@ -53,7 +50,6 @@ class ProximalGTD2Lambda final : public PredictionLearner<Real> {
 
   double alpha_, alpha_h_;
   Trace z_;
-  WeightMatrix<Real> h_;         // (n_features x n_demons)
   std::vector<double> scatter_;  // (n_features) all zero between calls: x_t.x_tp1 scratch
   std::vector<double> v_t_, v_tp1_, delta_, zh_, hx_;       // (n_demons) scratch
   std::vector<double> delta_mid_, zh_mid_, hx_mid_, coef_;  // (n_demons) scratch

@@ -24,7 +24,9 @@ struct LearnerInfo {
   std::string_view aliases;  // comma-separated other names, e.g. "tdc"
   std::string_view title;    // e.g. "GTD(lambda) = TDC(lambda)"
   std::string_view source;   // paper, section, equation
-  std::string_view uses;     // LearnerParams fields it reads, comma-separated
+  // The LearnerParams fields it reads, by name ("alpha", "alpha_h"), in the
+  // order help and messages list them.
+  std::span<const std::string_view> uses;
   bool control;              // learns action values (ControlLearner)
   bool has_h;                // has second weights h
   bool needs_pi_mu;          // needs pi(A_t|S_t) and b(A_t|S_t), not only rho_t

@@ -35,12 +35,13 @@
 #include <vector>
 
 #include "horde/learners/prediction_learner.h"
+#include "horde/learners/second_weights.h"
 #include "horde/traces/trace_options.h"
 
 namespace horde {
 
 template <typename Real, typename Trace>
-class TrueOnlineGTDLambda final : public PredictionLearner<Real> {
+class TrueOnlineGTDLambda final : public WithSecondWeights<PredictionLearner, Real> {
  public:
   // Reads params.alpha and params.alpha_h.
   TrueOnlineGTDLambda(std::size_t n_features, std::size_t n_demons, const LearnerParams& params,
@@ -51,11 +52,7 @@ class TrueOnlineGTDLambda final : public PredictionLearner<Real> {
   double max_abs_touched(const Transition& t) const override;
   // The base's w, then e_hat, e_grad, e_hat_h, e_is_zero, rho_tm1, h, v_old.
   void visit_state(StateVisitor& v) override;
-  bool has_h() const override { return true; }
-  void copy_h(std::span<double> out) const override;
-  void set_h(std::span<const double> in) override;
 
-  WeightMatrix<Real>& h() { return h_; }
   // The dutch trace of w without its step size: e_hat = e / alpha.
   const Trace& trace() const { return e_hat_; }
   const Trace& grad_trace() const { return e_grad_; }
@@ -70,7 +67,6 @@ class TrueOnlineGTDLambda final : public PredictionLearner<Real> {
   Trace e_hat_, e_grad_, e_hat_h_;
   bool e_is_zero_ = true;      // e_{t-1} = 0 (start, reset, or rho_{t-1} = 0)
   double rho_tm1_ = 1.0;       // rho_{t-1} of the previous step
-  WeightMatrix<Real> h_;       // (n_features x n_demons)
   std::vector<double> v_old_;  // (n_demons) w_{t-1}.x_t, carried between steps
   std::vector<double> v_t_, v_tp1_, delta_, dv_, hg_, hx_, coef_;  // (n_demons) scratch
 };

@@ -3,7 +3,7 @@
 //
 // Plots are declared, not drawn, in C++: each PlotSpec names a CSV written
 // by the same report and the columns to draw. finish() writes them all to
-// DIR/plots.json and runs one embedded script (src/experiments/plot.py) with
+// DIR/plots.json and runs one embedded script (src/report/plot.py) with
 // Debian's /usr/bin/python3, so every figure can be redrawn or restyled from
 // the CSVs alone:
 //
@@ -60,12 +60,18 @@ struct PlotSeries {
   std::string y;               // column of y
   std::string label = {};      // legend; default: y (or the split value)
   std::string yerr = {};       // column of a +- band (standard error), optional
-  // Keeps only rows where every "column=value" holds (numbers compared as
-  // numbers): {"lambda=0", "learner=gtd"}.
+  // Keeps only rows where every condition holds: "column=value" (numbers
+  // compared as numbers, else as text), "column!=value", and for numbers
+  // "column>value", ">=", "<", "<=": {"lambda=0", "learner=gtd", "step>=2400"}.
   std::vector<std::string> where = {};
   // One line per distinct value of this column, labelled "label value".
   std::string split_by = {};
-  std::string style = "line";  // "line", "points", "step", "dashed"
+  // "line", "points", "step", "dashed", "thin"; "auto": a line where the
+  // points are dense (more than one per two x units of the plot's range),
+  // else points; "barh": horizontal bars, one per row, labelled by column y,
+  // of length x, the longest at the top.
+  std::string style = "line";
+  std::string times = {};  // a column that multiplies y (an importance-sampling weight)
 };
 
 struct PlotSpec {
@@ -78,6 +84,17 @@ struct PlotSpec {
   bool logy = false;
   std::vector<double> vlines = {};  // x positions of dotted vertical lines
   std::string caption = {};         // the line under the figure in report.md
+  double width = 0.0;               // inches; 0: 6.4 (one panel) or 10
+  double height = 0.0;              // inches; 0: 4.0, or 2.4 per panel
+  std::vector<double> xlim = {};    // {lo, hi}: the x range shown (default: the data's)
+  // "best" (inside the axes, where matplotlib finds room), "outside" (to the
+  // right: for many series), "none".
+  std::string legend = "best";
+  // When given, the figure is these plots stacked top to bottom, sharing
+  // nothing but the file (their own `file` is unused), and `title` is the
+  // figure's. In the title of a plot or a panel, "{n}" is the number of
+  // points its first series drew.
+  std::vector<PlotSpec> panels = {};
 };
 
 class Report {
@@ -97,6 +114,8 @@ class Report {
 
   // Writes dir/name; IOError names the file.
   [[nodiscard]] Status write_csv(std::string_view name, const Table& t) const;
+  // Writes dir/name with this text (a CSV formatted by the caller, JSON).
+  [[nodiscard]] Status write_text(std::string_view name, std::string_view text) const;
   // Declares a plot and puts "![title](file)" and its caption in report.md.
   void plot(PlotSpec spec);
 
@@ -106,12 +125,16 @@ class Report {
   // IOError when report.md cannot be written; Internal-looking failures of the
   // script are IOError with its stderr.
   [[nodiscard]] Status finish(bool plots);
+  // After finish(true): whether the script drew every plot (false: Python or
+  // matplotlib is missing, or the script failed; see dir/.plot.log).
+  bool plots_drawn() const { return drawn_; }
 
  private:
   Report(std::string dir, std::string title);
   std::string dir_;
   std::string markdown_;
   std::vector<PlotSpec> plots_;
+  bool drawn_ = false;
 };
 
 }  // namespace horde

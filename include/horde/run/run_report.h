@@ -1,8 +1,9 @@
-// The report of a `horde run` (`--report DIR`, and always for the default
+// The report of a run (`horde run --report DIR`, and always for the default
 // run): every demon's error against its online return, the error of each
 // demon group over time, and a few demons' predictions against their actual
-// returns, as CSV and as report.md with PNG plots made by matplotlib
-// (src/cli/report.py, embedded in the binary).
+// returns, as CSV and as report.md with PNG plots. It is a report of the
+// report layer (report/report.h): the figures are PlotSpecs drawn from the
+// CSVs by its plot script, so they can be redrawn from the folder alone.
 //
 // A demon group is the demons of one engine unit (they share features,
 // target policy, gamma, lambda and learner), or, for demons alone in their
@@ -11,13 +12,16 @@
 #define HORDE_RUN_RUN_REPORT_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "horde/engine/horde.h"
+#include "horde/run/runner.h"
+#include "horde/streams/stream.h"
 #include "horde/util/status.h"
 
-namespace horde::cli {
+namespace horde {
 
 // Groups of demons, and their errors sampled every few steps from the
 // running statistics (no per-demon work inside the step loop).
@@ -36,7 +40,10 @@ class GroupErrors {
   void sample(const Horde& horde, std::uint64_t step, bool record = true);
 
   // CSV: step,group,label,returns,rmse,nrmse
-  std::string csv() const;
+  const std::string& csv() const { return csv_; }
+  // The groups with a finite NRMSE in some sample (the lines of the plot).
+  std::size_t groups_with_nrmse() const { return groups_with_nrmse_; }
+  bool any_nrmse() const { return groups_with_nrmse_ > 0; }
 
  private:
   std::vector<std::string> labels_;
@@ -47,29 +54,53 @@ class GroupErrors {
   std::vector<double> g_returns_, g_rmse_, g_nrmse_;  // scratch per group
   std::vector<std::size_t> g_n_rmse_, g_n_nrmse_;
   std::string csv_;
+  std::vector<bool> has_nrmse_;  // (n_groups)
+  std::size_t groups_with_nrmse_ = 0;
 };
 
 // The normalised RMSE of one demon: RMSE / standard deviation of its
 // returns (NaN when it has fewer than 2 returns or constant returns).
 double nrmse(const ReturnStats& r);
 
+// The demons whose predictions and returns the report plots: those named
+// (InvalidArgument "--plot: no demon ..." unless `lenient`, which skips
+// unknown names), else the first demon of each of the first four groups of
+// file entries.
+Result<std::vector<std::string>> plotted_demons(const HordeSpec& spec,
+                                                const std::vector<std::string>& names,
+                                                bool lenient);
+
+// The demons a run with a report writes: the plotted ones, and `chosen`
+// unless `plotted_only` (a default run has a thousand demons: their every
+// prediction would take most of the time). In the horde's order.
+std::vector<std::size_t> report_demons(const HordeSpec& spec, std::vector<std::size_t> chosen,
+                                       const std::vector<std::string>& plotted, bool plotted_only);
+
+// run.json: the facts of a run (source, horde file, seed, steps, throughput,
+// counters, memory), as a JSON object's text.
+std::string run_json(const Horde& horde, const StreamInfo& stream, const RunSummary& summary,
+                     std::uint64_t seed, std::size_t threads);
+
 struct ReportInputs {
-  std::string dir;             // where report.md and its files go
-  std::string title;           // "horde run: critterbot (simulated), 20000 steps"
-  std::string predictions_csv; // the run's --out file (step,time,demon...)
-  std::string returns_csv;     // the run's returns file (demon,step,closed_at,...)
-  std::vector<std::string> plotted;  // demons whose prediction and return are plotted
-  std::string run_json;        // facts of the run, as a JSON object's text
+  std::string dir;          // where report.md and its files go
+  std::string title;        // "horde run: 1099 demons on critterbot (simulated), 3000 steps"
+  std::string returns_csv;  // the run's returns file (demon,step,closed_at,...)
+  std::optional<std::uint64_t> last_step;  // its last step (ReturnsCsv::last_step())
+  std::vector<std::string> plotted;        // demons whose prediction and return are plotted
+  std::string run_json;                    // facts of the run, as a JSON object's text
 };
 
-// Writes DIR/demons.csv (every demon's error), DIR/groups.csv (the group
-// curves) and DIR/run.json, then runs the report script with Debian's
-// python3 to write DIR/report.md and its PNGs. If python3 or matplotlib is
-// missing, report.md still says where the numbers are, without plots, and
-// the returned message says why (never an error: learning is done).
+// Writes DIR/demons.csv (every demon's error), DIR/groups.csv,
+// DIR/group_errors.csv (the group curves), DIR/final_errors.csv (each
+// group's error over the run), DIR/plotted.csv and DIR/run.json, then
+// report.md with predictions.png, group_errors.png and final_errors.png
+// drawn by the report layer's plot script. If Python or matplotlib is
+// missing or the script fails, report.md still has every table and the
+// returned message says why (never an error: learning is done). IOError when
+// a file cannot be written.
 Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
                                  const GroupErrors& groups);
 
-}  // namespace horde::cli
+}  // namespace horde
 
 #endif  // HORDE_RUN_RUN_REPORT_H_

@@ -8,7 +8,8 @@
 // line, a live view). Around the loop: resuming from a checkpoint, saving one
 // every N steps and at the end, recording the stream to a log that replays bit
 // for bit, and never losing the learning state to an error of the stream.
-// `horde run`, the Python module and the experiments all run through it.
+// `horde run`, the Python module and the experiments all run through it
+// (docs/run.md).
 //
 //   auto runner = horde::Runner::create(horde, {.steps = 30000, .seed = 1,
 //                                              .checkpoint_dir = "ck"}).value();
@@ -20,9 +21,10 @@
 //
 // One step, in order:
 //   stream.next(S_t) -> horde.observe(S_t) [learns S_{t-1}, A_{t-1} -> S_t;
-//   online returns that close reach the observers] -> A_t, b(A_t|S_t): the
-//   stream's, or the behaviour's -> horde.act(A_t, b) -> stream.act(A_t, b)
-//   -> every observer's on_step -> a checkpoint when one is due.
+//   online returns that close reach the observers that want them] -> A_t,
+//   b(A_t|S_t): the stream's, or the behaviour's -> horde.act(A_t, b) ->
+//   stream.act(A_t, b) -> every observer's on_step -> a checkpoint when one
+//   is due.
 // With no observers the loop costs nothing beyond the engine and the stream:
 // no allocation, no I/O, one virtual call per observer per step.
 #ifndef HORDE_RUN_RUNNER_H_
@@ -34,6 +36,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "horde/engine/horde.h"
@@ -61,16 +64,20 @@ class Behaviour {
  public:
   virtual ~Behaviour() = default;
   // `t` is the index of S_t among the run's observations (resumes continue
-  // the count); the horde has observed S_t. REQUIRES: horde.has_state().
+  // the count); the horde has observed S_t. Not called after a skipped
+  // observation (no S_t): the runner then acts uniformly at random. A choice
+  // out of range (action >= the horde's actions, b outside (0, 1]) ends the
+  // run with InvalidArgument. REQUIRES: horde.has_state().
   virtual ActionChoice choose(const Horde& horde, std::uint64_t t) = 0;
 };
 
 // The facts of a run that observers need before its first step.
 struct RunStart {
   const Horde* horde = nullptr;
-  const StreamInfo* stream = nullptr;
-  std::uint64_t resumed_at = 0;  // observations learned before this run (0: fresh)
-  bool appending = false;        // a resumed run: outputs continue earlier files
+  const Stream* stream = nullptr;  // as given to run(): info(), counters()
+  std::uint64_t resumed_at = 0;    // observations learned before this run (0: fresh)
+  bool appending = false;          // a resumed run: outputs continue earlier files
+  std::uint64_t steps = 0;         // RunnerOptions::steps (0: until the stream ends)
 };
 
 // One step, as observers see it: after the horde has taken S_t and A_t and the
@@ -91,9 +98,9 @@ struct RunSummary {
   std::uint64_t rows = 0;          // observations read from the stream in this run
   std::uint64_t learned_rows = 0;  // of them, those learned from (a resumed log skips rows)
   std::uint64_t resumed_at = 0;
-  double seconds = 0.0;            // wall time of the loop
-  bool ended_by_stream = false;    // the stream ended (not the step limit)
-  std::string checkpoint;          // the checkpoint written at the end, if any
+  double seconds = 0.0;          // wall time of the loop
+  bool ended_by_stream = false;  // the stream ended (not the step limit)
+  std::string checkpoint;        // the checkpoint written at the end, if any
   HordeCounters counters;
   StreamCounters stream;
   std::vector<std::pair<std::string, std::uint64_t>> events;  // the stream's own counts
@@ -112,9 +119,11 @@ class RunObserver {
   virtual Status on_step(const RunStep& /*step*/) { return Status::Ok(); }
   // Whether on_return is wanted: the engine computes its online returns in
   // parallel when nobody listens to them, serially when somebody does.
+  // Asked once, before on_start.
   virtual bool wants_returns() const { return false; }
   // An online return that closed during this step's observe(), with the
-  // engine's demon index (docs/online-returns.md).
+  // engine's demon index (docs/online-returns.md). Called inside the
+  // engine's step: it must not fail, and should only copy.
   virtual void on_return(const CompletedReturn& /*r*/) {}
   // After the last step: `status` is the run's outcome (Ok, or the error
   // that ended it).
@@ -128,7 +137,7 @@ struct RunnerOptions {
   std::uint64_t seed = 1;   // the default behaviour's sampler (with resumed_at)
   // Save DIR/horde.ckpt at the end, every `checkpoint_every` observations
   // (0: only at the end), and after an error that ends the run once something
-  // was learned. "": no checkpoints.
+  // was learned. "": no checkpoints. The folder is created.
   std::string checkpoint_dir = {};
   std::uint64_t checkpoint_every = 0;
   // Restore DIR/horde.ckpt before the first step. With `replay` (a recorded
@@ -155,7 +164,8 @@ class Runner {
  public:
   // Checks the options against the horde and, with resume_dir, restores the
   // checkpoint (an error names the file and what is wrong; the horde is then
-  // unchanged).
+  // unchanged). Restoring replaces the engine's state: references into
+  // horde.spec() taken before are no longer valid.
   static Result<std::unique_ptr<Runner>> create(Horde& horde, RunnerOptions options);
   ~Runner();
   Runner(const Runner&) = delete;
@@ -165,6 +175,8 @@ class Runner {
   // resuming): a simulated robot is seeded with it so that a resumed run is
   // a new episode.
   std::uint64_t resumed_at() const;
+  // DIR/horde.ckpt of options.checkpoint_dir ("" without one).
+  const std::string& checkpoint_path() const;
 
   // Observers are called in the order they were added. Not owned.
   void add_observer(RunObserver* observer);
@@ -172,8 +184,10 @@ class Runner {
   // Runs until options.steps steps or the end of the stream. Errors name the
   // stream and what was wrong: a sensor or action the stream lacks, a bad
   // line, a dropped connection, a physics error. After an error the outputs
-  // are flushed and, with a checkpoint folder, the learning state is saved.
-  // The summary is also available as last_summary().
+  // are flushed and, with a checkpoint folder, the learning state is saved
+  // (last_summary().checkpoint names it). The summary is also available as
+  // last_summary(). A second run() goes on learning from another stream, as
+  // a new trajectory.
   Result<RunSummary> run(Stream& stream);
   const RunSummary& last_summary() const;
 

@@ -10,13 +10,23 @@
 #include <string_view>
 #include <vector>
 
+#include "horde/questions/horde_spec.h"
+#include "horde/util/status.h"
+
 namespace horde {
+
+// The default horde of `horde run`: 1,099 demons on the simulated Critterbot.
+inline constexpr const char* kDefaultHordeFile = "critterbot.toml";
 
 // The text of the shipped file with this base name ("critterbot.toml",
 // "thesis-collision.toml").
 std::optional<std::string_view> shipped_file(std::string_view name);
 // The base names of every shipped file.
 std::vector<std::string_view> shipped_file_names();
+
+// The shipped horde file of this base name, loaded; messages name it
+// "(built in) NAME". NotFound when no such file is built in.
+Result<HordeSpec> load_shipped_horde(std::string_view name = kDefaultHordeFile);
 
 }  // namespace horde
 

@@ -19,6 +19,10 @@ struct TraceOptions {
   // A sparse trace holds at most this many entries; when an addition makes it
   // larger, the entries of smallest magnitude are dropped until it fits.
   std::size_t max_entries = std::size_t{1} << 20;
+
+  // Field by field, by value: demons share a trace only when it is stored
+  // the same way (docs/horde.md).
+  bool operator==(const TraceOptions&) const = default;
 };
 
 // Returns "" when the options are usable, else what is wrong with them.

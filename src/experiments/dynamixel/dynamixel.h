@@ -2,10 +2,10 @@
 // section 4) that its tests check one at a time: the recorded run (features,
 // ratios, cumulants and continuations of every step, learned from offline as
 // the thesis did), the evaluation set of section 6.4 and one cell's learning
-// curve. run_thesis_dynamixel and dynamixel_task() (experiments.h) are built
-// from them.
-#ifndef HORDE_SRC_EXPERIMENTS_THESIS_DYNAMIXEL_H_
-#define HORDE_SRC_EXPERIMENTS_THESIS_DYNAMIXEL_H_
+// curve (data.cc, learn.cc). run_thesis_dynamixel and dynamixel_task()
+// (experiments.h) are built from them (experiment.h).
+#ifndef HORDE_SRC_EXPERIMENTS_DYNAMIXEL_DYNAMIXEL_H_
+#define HORDE_SRC_EXPERIMENTS_DYNAMIXEL_DYNAMIXEL_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -108,4 +108,4 @@ Result<std::vector<SweepRow>> learn_cell(const SweepCell& cell, const RunData& d
 
 }  // namespace horde::experiments::dynamixel
 
-#endif  // HORDE_SRC_EXPERIMENTS_THESIS_DYNAMIXEL_H_
+#endif  // HORDE_SRC_EXPERIMENTS_DYNAMIXEL_DYNAMIXEL_H_

@@ -1,0 +1,125 @@
+// The run report (horde/run/run_report.h): its tables, its report.md and its
+// figures, from a short run of a small horde.
+#include "horde/run/run_report.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "horde/run/observers.h"
+#include "run/run_test_util.h"
+#include "support/test_util.h"
+
+namespace horde {
+namespace {
+
+using testing::MakeHorde;
+using testing::RandomScript;
+using testing::ScriptStream;
+using testing::Slurp;
+using testing::TempFolder;
+
+bool HaveMatplotlib() {
+  std::string out, err;
+  return testing::RunCommand("/usr/bin/python3 -c 'import matplotlib'", &out, &err) == 0;
+}
+
+TEST(GroupErrors, GroupsTheDemonsOfOneUnitAndElseOfOneFileEntry) {
+  auto h = MakeHorde();  // three [[demon]] entries, each its own unit
+  GroupErrors g(*h);
+  ASSERT_EQ(g.n_groups(), 3u);
+  EXPECT_EQ(g.group_of(2), 2u);
+  EXPECT_EQ(g.label(0), "td_a");
+  // Samples only the returns completed since the last one; nothing yet.
+  g.sample(*h, 100);
+  EXPECT_EQ(g.csv(), "step,group,label,returns,rmse,nrmse\n");
+  EXPECT_FALSE(g.any_nrmse());
+}
+
+TEST(RunReport, WritesTheTablesAndAReportWhoseNumbersAreTheTablesOnes) {
+  TempFolder dir;
+  const std::string rep = dir / "rep";
+  auto h = MakeHorde();
+  ScriptStream stream(RandomScript(600, 3, false, /*with_gaps=*/false));
+  auto runner = Runner::create(*h, {.steps = 600}).value();
+  ReportCollector collector;
+  ReturnsCsv returns(rep + "/returns.csv", {0, 1, 2});
+  runner->add_observer(&collector);
+  runner->add_observer(&returns);
+  auto s = runner->run(stream);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  auto r = write_report({.dir = rep,
+                         .title = "horde run: a test",
+                         .returns_csv = rep + "/returns.csv",
+                         .last_step = returns.last_step(),
+                         .plotted = {"td_a", "q_left"},
+                         .run_json = run_json(*h, stream.info(), s.value(), 1, 1)},
+                        *h, collector.groups());
+  ASSERT_TRUE(r.ok()) << r.status().message();
+
+  const std::string demons = Slurp(rep + "/demons.csv");
+  EXPECT_EQ(demons.substr(0, demons.find('\n')),
+            "demon,group,kind,learner,returns,rmse,nrmse,mean_return,std_return,"
+            "mean_prediction,bias,frozen_at");
+  EXPECT_EQ(testing::Lines(demons), 4u);
+  EXPECT_EQ(Slurp(rep + "/groups.csv"), "group,label,demons\n0,td_a,1\n1,gtd_c,1\n2,q_left,1\n");
+  EXPECT_EQ(Slurp(rep + "/plotted.csv"), "demon\ntd_a\nq_left\n");
+  const auto facts = nlohmann::json::parse(Slurp(rep + "/run.json"));
+  EXPECT_EQ(facts["steps"], 600);
+  EXPECT_EQ(facts["nonfinite"], 0);
+  EXPECT_EQ(facts["clamped"], 0);
+
+  // A group of one demon: its median NRMSE and mean RMSE are the demon's,
+  // as demons.csv holds them (6 digits), and report.md shows them to 3.
+  const ReturnStats& td = h->return_stats(0);
+  ASSERT_GT(td.count, 100u);
+  const double rmse = std::stod(fmt::format("{:.6g}", std::sqrt(td.mse)));
+  const double var = td.mean_return_sq - td.mean_return * td.mean_return;
+  const double nr = std::stod(fmt::format("{:.6g}", std::sqrt(td.mse / var)));
+  EXPECT_NE(Slurp(rep + "/final_errors.csv")
+                .find(fmt::format("0,td_a,1,{},{},{},0\n", td.count, rmse, nr)),
+            std::string::npos)
+      << Slurp(rep + "/final_errors.csv");
+  const std::string md = Slurp(rep + "/report.md");
+  EXPECT_EQ(md.rfind("# horde run: a test\n\n| | |\n| --- | --- |\n", 0), 0u) << md;
+  EXPECT_NE(md.find("| steps | 600 |"), std::string::npos);
+  EXPECT_NE(md.find(fmt::format("| td_a | 1 | {} | {:.3g} | {:.3g} | 0 |", td.count, rmse, nr)),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("## Plotted demons"), std::string::npos);
+  EXPECT_NE(md.find(fmt::format("| td_a | td | {} | {:.3g} | {:.3g} |", td.count, rmse, nr)),
+            std::string::npos)
+      << md;
+  if (!HaveMatplotlib()) GTEST_SKIP() << "matplotlib is not installed for /usr/bin/python3";
+  EXPECT_EQ(r.value(), "");
+  EXPECT_NE(md.find("![Prediction against the actual return](predictions.png)"), std::string::npos);
+  for (const char* png : {"predictions.png", "group_errors.png", "final_errors.png"})
+    EXPECT_GT(std::filesystem::file_size(rep + "/" + png), 1000u) << png;
+  EXPECT_TRUE(std::filesystem::exists(rep + "/plot.py"));  // to redraw by hand
+}
+
+TEST(RunReport, AReportWithoutPythonStillHasItsTablesAndSaysWhy) {
+  TempFolder dir;
+  auto h = MakeHorde();
+  ScriptStream stream(RandomScript(300, 4, false, /*with_gaps=*/false));
+  auto runner = Runner::create(*h, {}).value();
+  ReportCollector collector;
+  runner->add_observer(&collector);
+  auto s = runner->run(stream);
+  ASSERT_TRUE(s.ok());
+  setenv("HORDE_PYTHON", "/nonexistent/python3", 1);
+  auto r =
+      write_report({.dir = dir / "rep", .title = "t", .run_json = "{}"}, *h, collector.groups());
+  unsetenv("HORDE_PYTHON");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_NE(r.value().find("the report has no plots"), std::string::npos) << r.value();
+  const std::string md = Slurp(dir / "rep/report.md");
+  EXPECT_NE(md.find("The plots were not drawn"), std::string::npos) << md;
+  EXPECT_NE(md.find("## Demon groups"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace horde
