@@ -54,11 +54,12 @@ find_package(mujoco REQUIRED)
 # one, and a layer that calls upward fails to link (tests/layering/ proves
 # it). scripts/check-layers.py checks every #include against the same order.
 #
-# horde_layer(NAME DIR [DEPS layer...] [LIBS external...] [EMBED ...])
+# horde_layer(NAME [DEPS layer...] [LIBS external...]): the library of
+# src/NAME/ (every .cc below it).
 function(horde_layer name)
-  cmake_parse_arguments(L "" "" "DEPS;LIBS;EXTRA" ${ARGN})
+  cmake_parse_arguments(L "" "" "DEPS;LIBS" ${ARGN})
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cc)
-  add_library(horde_${name} STATIC ${sources} ${L_EXTRA})
+  add_library(horde_${name} STATIC ${sources})
   target_include_directories(horde_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include
                                            PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_compile_options(horde_${name} PRIVATE ${HORDE_WARNINGS})
@@ -101,11 +102,9 @@ horde_layer(streams DEPS robots learners features util LIBS nlohmann_json::nlohm
 horde_layer(report DEPS util LIBS nlohmann_json::nlohmann_json)
 horde_layer(run DEPS engine streams robots report questions learners features state util
             LIBS nlohmann_json::nlohmann_json)
-# The experiments split by concern, one folder each (src/experiments/NAME/).
-file(GLOB HORDE_EXPERIMENT_PARTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/experiments/*/*.cc)
+# (The experiments are split by concern, one folder each: src/experiments/NAME/.)
 horde_layer(experiments DEPS run engine streams robots report questions learners traces
-            features state util LIBS nlohmann_json::nlohmann_json Threads::Threads
-            EXTRA ${HORDE_EXPERIMENT_PARTS})
+            features state util LIBS nlohmann_json::nlohmann_json Threads::Threads)
 
 file(GLOB HORDE_ROBOT_MODELS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/robots/models/*.xml)
 horde_embed(horde_robots horde model_file robots/models.h ${HORDE_ROBOT_MODELS})

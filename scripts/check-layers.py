@@ -29,7 +29,7 @@ def declared_layers(cmake_text):
         deps = set()
         if "DEPS" in words:
             i = words.index("DEPS") + 1
-            while i < len(words) and words[i] not in ("LIBS", "EXTRA"):
+            while i < len(words) and words[i] != "LIBS":
                 deps.add(words[i])
                 i += 1
         layers[name] = deps | {name}

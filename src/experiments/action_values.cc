@@ -6,8 +6,7 @@
 
 namespace horde::experiments {
 
-Result<ActionValues> ActionValues::create(const FeatureSet& mirror,
-                                          const std::vector<bool>& shared,
+Result<ActionValues> ActionValues::create(const FeatureSet& mirror, const std::vector<bool>& shared,
                                           std::size_t n_actions) {
   Result<StateActionFeatures> phi = StateActionFeatures::create(mirror, shared, n_actions);
   if (!phi.ok()) return phi.status();

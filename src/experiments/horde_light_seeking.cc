@@ -11,8 +11,9 @@
 // features, 129 active.
 //
 // As the paper: a training set of 61,200 random steps (0.5 s each, about 8.5
-// hours) is recorded once, then replayed through the engine twice ("two
-// passes over the training set"). The learned greedy policy is then tested
+// hours) is recorded once, then replayed through the engine's run loop twice
+// (run/runner.h, the recording as a Stream; "two passes over the training
+// set"). The learned greedy policy is then tested
 // with learning off from the pen's centre, facing away from the light,
 // against the random behaviour for the same time, over seven pairs of runs.
 // The greedy policy is rebuilt from the demon's weights and a mirror of the

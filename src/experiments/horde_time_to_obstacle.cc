@@ -5,9 +5,10 @@
 // "How much time do I have before hitting an obstacle?" The simulated
 // Critterbot drives at a wall again and again under a timer that cycles
 // forward, reverse and rest; one GQ(lambda) demon (the shipped
-// time_to_obstacle.toml) learns, live through the Horde engine, the number of
-// 30 ms steps of driving forward until the front IR reading passes the
-// threshold. Figure 2's evaluation: for every approach (a visit) and each of
+// time_to_obstacle.toml) learns, live through the Horde engine's run loop
+// (run/runner.h: the robot as a RobotStream, the timer as its Behaviour, an
+// observer recording each step), the number of 30 ms steps of driving forward
+// until the front IR reading passes the threshold. Figure 2's evaluation: for every approach (a visit) and each of
 // the regions IR = 190-199, 210-219 and 230-239, the demon's prediction
 // q(S_t, forward) on the step the approach entered the region, against the
 // actual return from that step (the engine's online return, docs/online-returns.md).

@@ -29,9 +29,8 @@ int cycle_phase(std::uint64_t t);
 // first step of it whose reading lies in [lo, hi), or -1 when the approach
 // skipped the region (the noisy reading can jump over a 10-wide region).
 // REQUIRES: ir0.size() == actions.size().
-std::vector<std::int64_t> region_entries(std::span<const double> ir0,
-                                         std::span<const int> actions, int forward, double lo,
-                                         double hi);
+std::vector<std::int64_t> region_entries(std::span<const double> ir0, std::span<const int> actions,
+                                         int forward, double lo, double hi);
 
 }  // namespace horde::experiments::time_to_obstacle
 

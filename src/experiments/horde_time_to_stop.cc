@@ -4,8 +4,10 @@
 //
 // "How much time do I need to stop?" The simulated Critterbot spins at full
 // speed and rests on a fixed interval; one GQ(lambda) demon (the shipped
-// time_to_stop.toml) learns, live through the Horde engine, the number of
-// 30 ms steps of resting until the wheel's velocity is below a threshold.
+// time_to_stop.toml) learns, live through the Horde engine's run loop
+// (run/runner.h: the robot as a RobotStream, the timer as its Behaviour, an
+// observer recording each visit and changing the floor), the number of 30 ms
+// steps of resting until the wheel's velocity is below a threshold.
 // The floor is carpet, then air (the robot lifted), then wood, changed after
 // visits 338 and 534 as in the paper. Figure 3's evaluation: for every rest
 // episode (a visit), the prediction q(S_t, stop) on its first step against

@@ -1,10 +1,10 @@
 #include "experiments/report_template.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <optional>
-
-#include <fmt/format.h>
 
 #include "experiments/templates.h"
 
@@ -15,8 +15,8 @@ constexpr std::string_view kMarkerBegin = "<!-- section ";
 constexpr std::string_view kMarkerEnd = " -->";
 
 bool name_char(char c) {
-  return std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) ||
-         c == '_';
+  return std::islower(static_cast<unsigned char>(c)) ||
+         std::isdigit(static_cast<unsigned char>(c)) || c == '_';
 }
 
 // One placeholder at text[begin, end): its name and format spec.
@@ -82,8 +82,7 @@ std::string trim_blank_lines(std::string_view s) {
 
 Result<ReportTemplate> ReportTemplate::load(std::string_view name) {
   const std::optional<std::string_view> text = report_template_file(name);
-  if (!text)
-    return Status::NotFound(fmt::format("no report template named \"{}\"", name));
+  if (!text) return Status::NotFound(fmt::format("no report template named \"{}\"", name));
   return parse(*text, std::string(name));
 }
 
@@ -102,11 +101,10 @@ Result<ReportTemplate> ReportTemplate::parse(std::string_view text, std::string 
         text.substr(b, eol == std::string_view::npos ? std::string_view::npos : eol - b);
     ++line_no;
     if (line.starts_with(kMarkerBegin) && line.ends_with(kMarkerEnd)) {
-      const std::string_view section = line.substr(
-          kMarkerBegin.size(), line.size() - kMarkerBegin.size() - kMarkerEnd.size());
-      if (section.empty() || !std::all_of(section.begin(), section.end(), [](char c) {
-            return name_char(c) || c == '-';
-          }))
+      const std::string_view section =
+          line.substr(kMarkerBegin.size(), line.size() - kMarkerBegin.size() - kMarkerEnd.size());
+      if (section.empty() || !std::all_of(section.begin(), section.end(),
+                                          [](char c) { return name_char(c) || c == '-'; }))
         return Status::InvalidArgument(
             fmt::format("{}:{}: a section name is letters, digits, '-' and '_'", name, line_no));
       for (const Section& s : sections)
@@ -166,9 +164,8 @@ Result<std::string> ReportTemplate::render(std::string_view section,
                                            const TemplateValues& values) const {
   const Section* s = find(section);
   if (s == nullptr)
-    return Status::InvalidArgument(
-        fmt::format("{}: no section \"{}\" (it has: {})", name_, section,
-                    fmt::join(sections(), ", ")));
+    return Status::InvalidArgument(fmt::format("{}: no section \"{}\" (it has: {})", name_, section,
+                                               fmt::join(sections(), ", ")));
   const std::string where = fmt::format("{}, section \"{}\"", name_, section);
   for (std::size_t i = 0; i < values.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
@@ -193,8 +190,8 @@ Result<std::string> ReportTemplate::render(std::string_view section,
     try {
       out += format_value(values[k].second, ph.spec);
     } catch (const fmt::format_error& e) {
-      return Status::InvalidArgument(fmt::format("{}: the placeholder {{{{{}:{}}}}}: {}", where,
-                                                 ph.name, ph.spec, e.what()));
+      return Status::InvalidArgument(
+          fmt::format("{}: the placeholder {{{{{}:{}}}}}: {}", where, ph.name, ph.spec, e.what()));
     }
     at = ph.end;
   }

@@ -1,11 +1,11 @@
 #include "experiments/robot_question.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
-#include <fmt/ranges.h>
 
 namespace horde::experiments {
 
@@ -14,7 +14,8 @@ Result<std::unique_ptr<RobotQuestion>> RobotQuestion::create(std::string_view ex
                                                              std::size_t demon,
                                                              const RobotInfo& robot) {
   if (demon >= spec.demons.size())
-    return Status::InvalidArgument(fmt::format("{}: {} has no demon {}", experiment, spec.file, demon));
+    return Status::InvalidArgument(
+        fmt::format("{}: {} has no demon {}", experiment, spec.file, demon));
   std::unique_ptr<RobotQuestion> q(new RobotQuestion());
   q->experiment_ = std::string(experiment);
   Result<SensorWiring> wiring = wire_sensors(experiment, spec, robot);

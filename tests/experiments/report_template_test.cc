@@ -79,9 +79,8 @@ TEST(ReportTemplate, AMissingSectionOrABadFormatIsAnError) {
             std::string::npos)
       << r.status().message();
   // A number's format on text.
-  EXPECT_FALSE(Parsed()
-                   .render("intro", {{"runs", 1.0}, {"steps", 1.0}, {"wall", std::string("x")}})
-                   .ok());
+  EXPECT_FALSE(
+      Parsed().render("intro", {{"runs", 1.0}, {"steps", 1.0}, {"wall", std::string("x")}}).ok());
 }
 
 TEST(ReportTemplate, MalformedTemplatesAreRejectedWithTheirLine) {

@@ -1,12 +1,12 @@
 // thesis-collision: one run of data, recorded as the thesis did (figure 8.2):
 // learning-data collection under the behaviour, an excursion under the
 // target policy that measures one evaluation sample, and a recovery.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <tuple>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "experiments/collision/collision.h"
 #include "experiments/common.h"
@@ -47,12 +47,12 @@ namespace {
 // What the horde file asks, resolved against the Kobuki's sensors and actions.
 struct Question {
   HordeSpec spec;
-  std::size_t demon = 0;        // the one prediction demon
-  std::size_t feature_set = 0;  // its feature set
+  std::size_t demon = 0;                  // the one prediction demon
+  std::size_t feature_set = 0;            // its feature set
   std::vector<std::size_t> robot_action;  // (spec actions): the Kobuki's index
   std::vector<double> b;                  // (spec actions): the behaviour policy
   std::vector<double> pi;                 // (spec actions): the target policy
-  double lambda = 0.0;  // the demon's lambda, for cells that give none
+  double lambda = 0.0;                    // the demon's lambda, for cells that give none
   // The reflex reads the bumpers and turns left (robot indices).
   std::size_t bump_left = 0;
   std::size_t bump_right = 0;
@@ -62,8 +62,8 @@ struct Question {
 Result<std::size_t> robot_sensor(const RobotInfo& info, std::string_view name) {
   for (std::size_t i = 0; i < info.sensors.size(); ++i)
     if (info.sensors[i].name == name) return i;
-  return Status::InvalidArgument(fmt::format(
-      "{}: the Kobuki (camera {}) has no sensor \"{}\"", kHordeFile, kCamera, name));
+  return Status::InvalidArgument(
+      fmt::format("{}: the Kobuki (camera {}) has no sensor \"{}\"", kHordeFile, kCamera, name));
 }
 
 Result<std::vector<double>> fixed_policy(const HordeSpec& spec, std::size_t p) {
@@ -151,9 +151,7 @@ class Collector {
     robot_.observe(readings_);
     return question_.observe(readings_);
   }
-  bool bumped() const {
-    return readings_[q_.bump_left] > 0.0 || readings_[q_.bump_right] > 0.0;
-  }
+  bool bumped() const { return readings_[q_.bump_left] > 0.0 || readings_[q_.bump_right] > 0.0; }
   Status step(std::size_t robot_action) {
     robot_.step(robot_action);
     ++out_.simulated_steps;

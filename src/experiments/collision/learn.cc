@@ -1,9 +1,9 @@
 // thesis-collision: one sweep cell learns its run's learning streams and is
 // evaluated by the MSRE over the run's excursions; the sweep task.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
 
 #include "experiments/collision/collision.h"
 #include "experiments/experiments.h"

@@ -1,6 +1,10 @@
 // thesis-collision, the experiment: the runs' data simulated in parallel, the
 // sweep over them, and the report (its prose is
 // src/experiments/templates/thesis-collision.md).
+#include "horde/report/report.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -9,14 +13,11 @@
 #include <mutex>
 #include <utility>
 
-#include <fmt/format.h>
-
 #include "experiments/collision/collision.h"
 #include "experiments/common.h"
 #include "experiments/experiments.h"
 #include "experiments/report_template.h"
 #include "horde/learners/registry.h"
-#include "horde/report/report.h"
 
 namespace horde::experiments::collision {
 namespace {
@@ -65,8 +66,8 @@ std::string title_of(const std::string& learner) {
   return info ? std::string(info->title) : learner;
 }
 
-Status write_tables(const Study& s, const std::vector<RunSummary>& runs, const ReportTemplate& prose,
-                    Report& report) {
+Status write_tables(const Study& s, const std::vector<RunSummary>& runs,
+                    const ReportTemplate& prose, Report& report) {
   const double cap = 1.5 * s.zero_msre;
   Table run_table({"run", "learning_steps", "evaluation_samples", "mean_return",
                    "no_bump_excursions", "bumps", "reflex_steps", "simulated_steps", "seconds"});
@@ -74,7 +75,8 @@ Status write_tables(const Study& s, const std::vector<RunSummary>& runs, const R
     run_table.add({static_cast<std::int64_t>(r), static_cast<std::int64_t>(runs[r].learning_steps),
                    static_cast<std::int64_t>(runs[r].samples), runs[r].mean_return,
                    static_cast<std::int64_t>(runs[r].zero_returns),
-                   static_cast<std::int64_t>(runs[r].bumps), static_cast<std::int64_t>(runs[r].reflex),
+                   static_cast<std::int64_t>(runs[r].bumps),
+                   static_cast<std::int64_t>(runs[r].reflex),
                    static_cast<std::int64_t>(runs[r].simulated), runs[r].seconds});
   Table curves({"learner", "lambda", "step", "msre", "stderr", "plotted", "setting"});
   Table best({"learner", "title", "lambda", "setting", "asymptotic_msre", "stderr", "initial_msre",
@@ -128,14 +130,18 @@ void declare_plots(const Study& s, Report& report) {
   const std::string lam0 = num(s.lambdas.front());
   const std::string lamx = num(s.lambdas.back());
   for (const std::string& lam : s.lambdas.size() > 1 ? std::vector<std::string>{lam0, lamx}
-                                                      : std::vector<std::string>{lam0}) {
+                                                     : std::vector<std::string>{lam0}) {
     const std::string fig = lam == lam0 ? "8.3" : "8.5";
     report.plot({.file = fmt::format("curves_lambda{}.png", lam),
                  .title = fmt::format("Learning curves, lambda = {} (thesis figure {})", lam, fig),
                  .xlabel = "learning step",
                  .ylabel = "MSRE",
-                 .series = {{.csv = "learning_curves.csv", .x = "step", .y = "plotted",
-                             .label = "", .yerr = "stderr", .where = {"lambda=" + lam},
+                 .series = {{.csv = "learning_curves.csv",
+                             .x = "step",
+                             .y = "plotted",
+                             .label = "",
+                             .yerr = "stderr",
+                             .where = {"lambda=" + lam},
                              .split_by = "learner"}},
                  .caption = "The best setting of each learner (lowest asymptotic MSRE); mean over "
                             "runs with a standard-error band; points above 1.5 times the MSRE of "
@@ -145,27 +151,41 @@ void declare_plots(const Study& s, Report& report) {
                                       lam == lam0 ? "8.4" : "8.6"),
                  .xlabel = "alpha (per feature)",
                  .ylabel = "asymptotic MSRE",
-                 .series = {{.csv = "step_size_sensitivity.csv", .x = "alpha", .y = "plotted",
-                             .label = "", .yerr = "stderr", .where = {"lambda=" + lam},
-                             .split_by = "learner", .style = "line"}},
+                 .series = {{.csv = "step_size_sensitivity.csv",
+                             .x = "alpha",
+                             .y = "plotted",
+                             .label = "",
+                             .yerr = "stderr",
+                             .where = {"lambda=" + lam},
+                             .split_by = "learner",
+                             .style = "line"}},
                  .logx = true,
                  .caption = "Best over the other parameters at each step size; points above 1.5 "
                             "times the MSRE of w = 0, and diverged ones, are left out "
                             "(`step_size_sensitivity.csv`)."});
   }
   if (s.lambdas.size() > 1) {
-    report.plot({.file = "lambda_sensitivity.png",
-                 .title = "Best asymptotic MSRE against lambda (zeta for ABTD)",
-                 .xlabel = "lambda",
-                 .ylabel = "asymptotic MSRE",
-                 .series = {{.csv = "lambda_sensitivity.csv", .x = "lambda",
-                             .y = "asymptotic_msre", .label = "", .yerr = "stderr",
-                             .split_by = "learner", .style = "line"}},
-                 .caption = "Each learner's best setting at each lambda (`lambda_sensitivity.csv`)."});
+    report.plot(
+        {.file = "lambda_sensitivity.png",
+         .title = "Best asymptotic MSRE against lambda (zeta for ABTD)",
+         .xlabel = "lambda",
+         .ylabel = "asymptotic MSRE",
+         .series = {{.csv = "lambda_sensitivity.csv",
+                     .x = "lambda",
+                     .y = "asymptotic_msre",
+                     .label = "",
+                     .yerr = "stderr",
+                     .split_by = "learner",
+                     .style = "line"}},
+         .caption = "Each learner's best setting at each lambda (`lambda_sensitivity.csv`)."});
     std::vector<PlotSeries> traces;
     for (const char* l : {"td", "etd", "abtd"})
-      traces.push_back({.csv = "parameter_studies.csv", .x = "alpha", .y = "plotted", .label = "",
-                        .where = {std::string("learner=") + l}, .split_by = "curve"});
+      traces.push_back({.csv = "parameter_studies.csv",
+                        .x = "alpha",
+                        .y = "plotted",
+                        .label = "",
+                        .where = {std::string("learner=") + l},
+                        .split_by = "curve"});
     report.plot({.file = "figure_8_7.png",
                  .title = "TD, ETD and ABTD over the step size at each lambda (thesis figure 8.7)",
                  .xlabel = "alpha (per feature)",
@@ -178,23 +198,38 @@ void declare_plots(const Study& s, Report& report) {
                .title = "GTD over the step size, per lambda and eta (thesis figure 8.8)",
                .xlabel = "alpha (per feature)",
                .ylabel = "asymptotic MSRE",
-               .series = {{.csv = "parameter_studies.csv", .x = "alpha", .y = "plotted",
-                           .label = "", .where = {"learner=gtd"}, .split_by = "curve"}},
+               .series = {{.csv = "parameter_studies.csv",
+                           .x = "alpha",
+                           .y = "plotted",
+                           .label = "",
+                           .where = {"learner=gtd"},
+                           .split_by = "curve"}},
                .logx = true,
                .caption = "One line per (lambda, eta) (`parameter_studies.csv`)."});
   report.plot({.file = "figure_8_9.png",
                .title = "ETD(lambda, beta) over the step size, per beta (thesis figure 8.9)",
                .xlabel = "alpha (per feature)",
                .ylabel = "asymptotic MSRE",
-               .series = {{.csv = "parameter_studies.csv", .x = "alpha", .y = "plotted",
-                           .label = "", .where = {"learner=etdb", "lambda=" + lam0},
+               .series = {{.csv = "parameter_studies.csv",
+                           .x = "alpha",
+                           .y = "plotted",
+                           .label = "",
+                           .where = {"learner=etdb", "lambda=" + lam0},
                            .split_by = "curve"},
-                          {.csv = "parameter_studies.csv", .x = "alpha", .y = "plotted",
-                           .label = "", .where = {"learner=td", "lambda=" + lam0},
-                           .split_by = "curve", .style = "dashed"},
-                          {.csv = "parameter_studies.csv", .x = "alpha", .y = "plotted",
-                           .label = "", .where = {"learner=etd", "lambda=" + lam0},
-                           .split_by = "curve", .style = "dashed"}},
+                          {.csv = "parameter_studies.csv",
+                           .x = "alpha",
+                           .y = "plotted",
+                           .label = "",
+                           .where = {"learner=td", "lambda=" + lam0},
+                           .split_by = "curve",
+                           .style = "dashed"},
+                          {.csv = "parameter_studies.csv",
+                           .x = "alpha",
+                           .y = "plotted",
+                           .label = "",
+                           .where = {"learner=etd", "lambda=" + lam0},
+                           .split_by = "curve",
+                           .style = "dashed"}},
                .logx = true,
                .caption = "At the smallest lambda; TD (beta = 0) and ETD (beta = gamma) dashed "
                           "(`parameter_studies.csv`)."});
@@ -210,7 +245,6 @@ std::string ranking(const Study& s, std::size_t k) {
   for (const auto& [m, l] : v) out += fmt::format("{}{} {:.4f}", out.empty() ? "" : ", ", l, m);
   return out;
 }
-
 
 Status write_findings(const Study& s, const ExperimentResult& r, const ReportTemplate& prose,
                       Report& report) {
@@ -250,8 +284,7 @@ Status write_findings(const Study& s, const ExperimentResult& r, const ReportTem
       mid.push_back(value(fmt::format("eta_spread_{}_lamx", l), l, lamx, "_eta_spread"));
     }
     for (const char* l : {"abtd", "td"})
-      mid.push_back(
-          value(fmt::format("converging_{}_lamx", l), l, lamx, "_converging_alphas"));
+      mid.push_back(value(fmt::format("converging_{}_lamx", l), l, lamx, "_converging_alphas"));
     Result<std::string> rows = prose.render("findings-lambdas", mid);
     if (!rows.ok()) return rows.status();
     table += rows.value() + "\n";
@@ -260,8 +293,7 @@ Status write_findings(const Study& s, const ExperimentResult& r, const ReportTem
   for (const char* l : {"etd", "td", "etdb"})
     tail.push_back(value(fmt::format("alpha_{}_lam0", l), l, lam0, "_best_alpha"));
   for (const char* l : {"td", "htd", "abtd", "gtd", "gtd2", "pgtd", "pgtd2", "etd", "etdb", "ptd"})
-    tail.push_back(
-        value(fmt::format("converging_{}_lam0", l), l, lam0, "_converging_alphas"));
+    tail.push_back(value(fmt::format("converging_{}_lam0", l), l, lam0, "_converging_alphas"));
   Result<std::string> rows = prose.render("findings-tail", tail);
   if (!rows.ok()) return rows.status();
   report.heading("Findings, the thesis' and ours");
@@ -392,15 +424,14 @@ Result<ExperimentResult> run_experiment(const ExperimentOptions& options) {
   result.wall_seconds = seconds_since(t0);
   if (Status s = write_findings(study, result, prose, report); !s.ok()) return s;
   report.heading("Simplifications and cost");
-  if (Status s = prose.append(
-          report, "simplifications",
-          {{"steps_per_second", result.number("simulated_steps_per_second")},
-           {"reflex_percent", 100.0 * result.number("reflex_step_fraction")},
-           {"wall", result.wall_seconds},
-           {"data_seconds", data_seconds},
-           {"sweep_seconds", swept.value().wall_seconds},
-           {"cells", swept.value().cells},
-           {"threads", threads}});
+  if (Status s = prose.append(report, "simplifications",
+                              {{"steps_per_second", result.number("simulated_steps_per_second")},
+                               {"reflex_percent", 100.0 * result.number("reflex_step_fraction")},
+                               {"wall", result.wall_seconds},
+                               {"data_seconds", data_seconds},
+                               {"sweep_seconds", swept.value().wall_seconds},
+                               {"cells", swept.value().cells},
+                               {"threads", threads}});
       !s.ok())
     return s;
   if (Status s = report.finish(options.plots); !s.ok()) return s;

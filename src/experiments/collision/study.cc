@@ -1,12 +1,12 @@
 // thesis-collision: the sweep's cells arranged as the thesis' figures need
 // them (each setting over its runs, each learner's best setting per lambda)
 // and the numbers its findings rest on.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
-
-#include <fmt/format.h>
 
 #include "experiments/collision/collision.h"
 #include "experiments/common.h"
@@ -22,11 +22,9 @@ SweepSpec quick_spec(SweepSpec s) {
     for (auto& [name, values] : l.grid) {
       const std::size_t mid = (values.size() - 1) / 2;
       if (name == "lambda")
-        values = values.size() > 1 ? std::vector<double>{values.front(), values.back()}
-                                   : values;
+        values = values.size() > 1 ? std::vector<double>{values.front(), values.back()} : values;
       else if (name == "alpha")
-        values = values.size() > 1 ? std::vector<double>{values[mid], values[mid + 1]}
-                                   : values;
+        values = values.size() > 1 ? std::vector<double>{values[mid], values[mid + 1]} : values;
       else
         values = {values[values.size() / 2]};
     }
@@ -35,7 +33,6 @@ SweepSpec quick_spec(SweepSpec s) {
   s.learners = std::move(kept);
   return s;
 }
-
 
 double Setting::param(std::string_view name) const {
   for (const auto& [n, v] : params)
@@ -50,7 +47,8 @@ Result<std::vector<Setting>> collect(const SweepSpec& spec,
   for (const SweepCell& c : spec.cells()) {
     auto it = rows.find(c.id());
     if (it == rows.end() || it->second.empty())
-      return Status::InvalidArgument(fmt::format("thesis-collision: cell \"{}\" has no rows", c.id()));
+      return Status::InvalidArgument(
+          fmt::format("thesis-collision: cell \"{}\" has no rows", c.id()));
     auto [at, added] = index.emplace(c.setting(), out.size());
     if (added) out.push_back({.learner = c.learner, .params = c.params, .text = c.setting()});
     Setting& st = out[at->second];
@@ -83,7 +81,6 @@ Curve mean_curve(const Setting& st) {
 std::string key(std::string_view learner, double lambda) {
   return fmt::format("{}_lambda{}", learner, lambda);
 }
-
 
 const Setting* Study::best_at(const std::string& l, std::size_t k) const {
   const auto& b = best.at(l)[k];

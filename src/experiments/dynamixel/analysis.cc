@@ -1,11 +1,11 @@
 // thesis-dynamixel: the recordings shared by the sweep, each learner's best
 // settings, their learning curves and the numbers the findings rest on.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "experiments/common.h"
 #include "experiments/dynamixel/experiment.h"
@@ -44,8 +44,9 @@ Status Recordings::record(const SweepSpec& spec, const ExperimentOptions& option
 
 SweepTask Recordings::task() const {
   SweepTask t = dynamixel_task();
-  t.prepare = [this, prepare = t.prepare](std::size_t run, std::uint64_t seed, bool quick)
-      -> Result<std::shared_ptr<const SweepRunData>> {
+  t.prepare = [this, prepare = t.prepare](
+                  std::size_t run, std::uint64_t seed,
+                  bool quick) -> Result<std::shared_ptr<const SweepRunData>> {
     if (run < runs_.size() && runs_[run] != nullptr)
       return std::shared_ptr<const SweepRunData>(runs_[run]);
     return prepare(run, seed, quick);
@@ -80,13 +81,15 @@ std::vector<Best> choose_best(const std::vector<SweepSetting>& settings) {
       const SweepSetting& st = settings[s];
       if (st.learner != l.name || st.diverged || !std::isfinite(st.asymptotic)) continue;
       const double lambda = trace_of(st);
-      auto it = std::find_if(mine.begin(), mine.end(), [&](const Best& b) { return b.lambda == lambda; });
+      auto it =
+          std::find_if(mine.begin(), mine.end(), [&](const Best& b) { return b.lambda == lambda; });
       if (it == mine.end())
         mine.push_back({.learner = l.name, .lambda = lambda, .setting = s});
       else if (st.asymptotic < settings[it->setting].asymptotic)
         it->setting = s;
     }
-    std::sort(mine.begin(), mine.end(), [](const Best& a, const Best& b) { return a.lambda < b.lambda; });
+    std::sort(mine.begin(), mine.end(),
+              [](const Best& a, const Best& b) { return a.lambda < b.lambda; });
     best.insert(best.end(), mine.begin(), mine.end());
   }
   return best;
@@ -123,8 +126,8 @@ Status learning_curves(const SweepSpec& spec, const ExperimentOptions& options,
       curves.push_back(&b);
   const std::size_t runs = spec.runs;
   // rows[k][r]: curve k on run r.
-  std::vector<std::vector<std::vector<SweepRow>>> rows(
-      curves.size(), std::vector<std::vector<SweepRow>>(runs));
+  std::vector<std::vector<std::vector<SweepRow>>> rows(curves.size(),
+                                                       std::vector<std::vector<SweepRow>>(runs));
   std::vector<double> initial(runs, kNaN);
   std::vector<char> flags(runs, 0);
   Status s = parallel_for(runs, worker_threads(options), [&](std::size_t r) -> Status {

@@ -1,10 +1,10 @@
 // thesis-dynamixel: one run of the servo under the behaviour policy,
 // recorded for offline learning, and its evaluation set (thesis 6.4).
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "experiments/common.h"
 #include "experiments/dynamixel/dynamixel.h"
@@ -58,9 +58,9 @@ Result<Question> load_question() {
   q.mu = std::move(mu).value();
   for (std::size_t a = 0; a < q.pi.size(); ++a)
     if (q.pi[a] > 0.0 && q.mu[a] <= 0.0)
-      return Status::InvalidArgument(fmt::format(
-          "{}: the behaviour never takes \"{}\", which the target policy takes", kHordeFile,
-          q.spec.actions[a]));
+      return Status::InvalidArgument(
+          fmt::format("{}: the behaviour never takes \"{}\", which the target policy takes",
+                      kHordeFile, q.spec.actions[a]));
   // The robot's action set whose actions the horde file names.
   Result<std::unique_ptr<Robot>> probe = make_robot("dynamixel");
   if (!probe.ok()) return probe.status();

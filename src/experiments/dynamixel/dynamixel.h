@@ -24,9 +24,9 @@ inline constexpr const char* kHordeFile = "thesis_dynamixel.toml";
 
 // How much one run records, and how it is evaluated.
 struct RunShape {
-  std::size_t steps = 20000;     // "Each run consisted of 20000 steps" (6.3)
-  std::size_t samples = 40;      // "we collected 40 sample states" (6.4)
-  std::size_t gap_min = 70;      // behaviour steps before a sample: U(70, 140)
+  std::size_t steps = 20000;  // "Each run consisted of 20000 steps" (6.3)
+  std::size_t samples = 40;   // "we collected 40 sample states" (6.4)
+  std::size_t gap_min = 70;   // behaviour steps before a sample: U(70, 140)
   std::size_t gap_max = 140;
   std::size_t horizon = 70;      // target-policy steps of a sample's return
   std::size_t eval_every = 200;  // steps between MSRE evaluations: 100 points
@@ -42,10 +42,10 @@ RunShape run_shape(bool quick);
 // One evaluation sample: the state's features and its return under the
 // target policy, with what the return was computed from.
 struct EvalSample {
-  std::vector<FeatureIndex> x;     // x(S), binary
-  std::vector<double> cumulants;   // C_{k}, k = 1 .. horizon, following pi
-  std::vector<double> gammas;      // gamma(S_k), k = 1 .. horizon
-  double ret = 0.0;                // G = sum_k (prod_{j<k} gamma_j) C_k
+  std::vector<FeatureIndex> x;    // x(S), binary
+  std::vector<double> cumulants;  // C_{k}, k = 1 .. horizon, following pi
+  std::vector<double> gammas;     // gamma(S_k), k = 1 .. horizon
+  double ret = 0.0;               // G = sum_k (prod_{j<k} gamma_j) C_k
   // Whether S itself is at the target (its cumulant is 1): its return is the
   // next arrival's, a cycle away, though it looks like the state before it.
   bool at_target = false;

@@ -28,8 +28,8 @@ struct LearnerName {
 // The thesis' ten prediction learners, in its order (section 5.1); the
 // index is what best_learner_* reports.
 inline constexpr LearnerName kLearners[] = {
-    {"td", "TD(λ)"},     {"gtd", "GTD(λ)"},    {"gtd2", "GTD2(λ)"},     {"htd", "HTD(λ)"},
-    {"pgtd", "PGTD(λ)"}, {"pgtd2", "PGTD2(λ)"}, {"etd", "ETD(λ)"},      {"etdb", "ETD(λ, β)"},
+    {"td", "TD(λ)"},     {"gtd", "GTD(λ)"},     {"gtd2", "GTD2(λ)"}, {"htd", "HTD(λ)"},
+    {"pgtd", "PGTD(λ)"}, {"pgtd2", "PGTD2(λ)"}, {"etd", "ETD(λ)"},   {"etdb", "ETD(λ, β)"},
     {"abtd", "ABTD(ζ)"}, {"ptd", "PTD(λ)"}};
 inline constexpr double kTraces[] = {0.0, 0.95};  // the lambdas of figures 6.2-6.5
 
@@ -57,8 +57,8 @@ class Recordings {
 struct Best {
   std::string learner;
   double lambda = kNaN;
-  std::size_t setting = 0;     // index into the sweep's settings
-  std::vector<double> mean;    // learning curve (the best settings at kTraces only)
+  std::size_t setting = 0;   // index into the sweep's settings
+  std::vector<double> mean;  // learning curve (the best settings at kTraces only)
   std::vector<double> stderr_;
   std::vector<double> steps;
   std::vector<double> finals;  // the last MSRE of each run
@@ -67,8 +67,8 @@ struct Best {
 // What the sweep found, arranged as the thesis' figures need it.
 struct Analysis {
   std::vector<SweepSetting> settings;
-  std::vector<Best> best;   // per learner and trace value, learners in kLearners order
-  double initial = kNaN;    // MSRE of w = 0, mean over runs
+  std::vector<Best> best;           // per learner and trace value, learners in kLearners order
+  double initial = kNaN;            // MSRE of w = 0, mean over runs
   std::vector<bool> target_sample;  // per run: an evaluation sample at the target
   std::size_t runs = 0;
   std::size_t cells = 0;

@@ -1,9 +1,9 @@
 // thesis-dynamixel: one sweep cell learns the recorded run offline and is
 // evaluated by the MSRE over the run's evaluation samples; the sweep task.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
 
 #include "experiments/dynamixel/dynamixel.h"
 #include "experiments/experiments.h"
@@ -77,8 +77,9 @@ Result<std::vector<SweepRow>> learn_cell(const SweepCell& cell, const RunData& d
 SweepTask dynamixel_task() {
   return SweepTask{
       .name = std::string(dynamixel::kTask),
-      .description = "thesis chapter 6: how soon the Dynamixel reaches 1.5 rad; MSRE over 40 "
-                     "evaluation samples (examples/experiments/thesis_dynamixel.toml)",
+      .description =
+          "thesis chapter 6: how soon the Dynamixel reaches 1.5 rad; MSRE over 40 "
+          "evaluation samples (examples/experiments/thesis_dynamixel.toml)",
       .x_name = "step",
       .metrics = {"msre"},
       .lower_is_better = true,
@@ -102,6 +103,5 @@ SweepTask dynamixel_task() {
       },
   };
 }
-
 
 }  // namespace horde::experiments

@@ -1,6 +1,10 @@
 // thesis-dynamixel: the report (its prose is
 // src/experiments/templates/thesis-dynamixel.md), its tables and figures, and
 // the experiment that runs the sweep.
+#include "horde/report/report.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -8,13 +12,10 @@
 #include <utility>
 #include <vector>
 
-#include <fmt/format.h>
-
 #include "experiments/common.h"
 #include "experiments/dynamixel/experiment.h"
 #include "experiments/experiments.h"
 #include "experiments/report_template.h"
-#include "horde/report/report.h"
 
 namespace horde::experiments {
 namespace dynamixel {
@@ -98,8 +99,8 @@ Table lambda_table(const Analysis& a) {
   Table t({"learner", "title", "lambda", "asymptotic", "stderr"});
   for (const Best& b : a.best) {
     const SweepSetting& s = a.settings[b.setting];
-    t.add({b.learner, std::string(title_of(b.learner)), b.lambda, s.asymptotic,
-           s.asymptotic_stderr});
+    t.add(
+        {b.learner, std::string(title_of(b.learner)), b.lambda, s.asymptotic, s.asymptotic_stderr});
   }
   return t;
 }
@@ -151,7 +152,8 @@ TemplateValues findings_values(const Analysis& a, const ExperimentResult& r) {
                       {"final_etdb", fmt_msre(n("msre_final_etdb_" + l0))},
                       {"others_median_lambda095", fmt_msre(others_median(0.95))}};
   for (const char* l : {"etdb", "etd", "td", "gtd", "pgtd"})
-    v.emplace_back(fmt::format("median_{}", l), fmt_msre(n(fmt::format("msre_median_{}_{}", l, l0))));
+    v.emplace_back(fmt::format("median_{}", l),
+                   fmt_msre(n(fmt::format("msre_median_{}_{}", l, l0))));
   for (const char* l : {"etdb", "etd", "td", "gtd"})
     v.emplace_back(fmt::format("early_{}", l), fmt_msre(n(fmt::format("msre_early_{}_{}", l, l0))));
   for (const char* l : {"etd", "td", "gtd", "abtd"})
@@ -173,8 +175,12 @@ void declare_plots(Report& report, const Analysis& a) {
                                       lambda == 0.0 ? "6.2" : "6.4"),
                  .xlabel = "time step",
                  .ylabel = "MSRE",
-                 .series = {{.csv = "curves.csv", .x = "step", .y = "msre", .yerr = "stderr",
-                             .where = {where}, .split_by = "title"}},
+                 .series = {{.csv = "curves.csv",
+                             .x = "step",
+                             .y = "msre",
+                             .yerr = "stderr",
+                             .where = {where},
+                             .split_by = "title"}},
                  .logy = true,
                  .caption = fmt::format(
                      "The MSRE over the evaluation samples of each learner's best setting at "
@@ -186,33 +192,45 @@ void declare_plots(Report& report, const Analysis& a) {
                                       lambda == 0.0 ? "6.3" : "6.5"),
                  .xlabel = "step size (0.1 x 2^x / 8)",
                  .ylabel = "asymptotic MSRE",
-                 .series = {{.csv = "step_size.csv", .x = "alpha", .y = "asymptotic",
-                             .yerr = "stderr", .where = {where}, .split_by = "title"}},
+                 .series = {{.csv = "step_size.csv",
+                             .x = "alpha",
+                             .y = "asymptotic",
+                             .yerr = "stderr",
+                             .where = {where},
+                             .split_by = "title"}},
                  .logx = true,
                  .logy = true,
                  .caption = "The asymptotic MSRE at each step size, best over η and β; gaps "
                             "are step sizes at which every setting diverged or ended above the "
                             "MSRE of w = 0 (step_size.csv)."});
   }
-  report.plot({.file = "lambda.png",
-               .title = "Trace-parameter sensitivity",
-               .xlabel = "λ (ζ for ABTD)",
-               .ylabel = "best asymptotic MSRE",
-               .series = {{.csv = "lambda.csv", .x = "lambda", .y = "asymptotic",
-                           .split_by = "title"}},
-               .logy = true,
-               .caption = "Each learner's lowest asymptotic MSRE at each λ, over α and the other "
-                          "parameters (lambda.csv; the standard errors, there, are about 0.0013 "
-                          "for every learner: they come mostly from the evaluation sets, which "
-                          "all learners share run by run)."});
+  report.plot(
+      {.file = "lambda.png",
+       .title = "Trace-parameter sensitivity",
+       .xlabel = "λ (ζ for ABTD)",
+       .ylabel = "best asymptotic MSRE",
+       .series = {{.csv = "lambda.csv", .x = "lambda", .y = "asymptotic", .split_by = "title"}},
+       .logy = true,
+       .caption = "Each learner's lowest asymptotic MSRE at each λ, over α and the other "
+                  "parameters (lambda.csv; the standard errors, there, are about 0.0013 "
+                  "for every learner: they come mostly from the evaluation sets, which "
+                  "all learners share run by run)."});
   report.plot({.file = "td-etd-by-lambda.png",
                .title = "TD(λ) and ETD(λ) over the step size (figure 6.6, AAMAS figure 3)",
                .xlabel = "step size (0.1 x 2^x / 8)",
                .ylabel = "asymptotic MSRE",
-               .series = {{.csv = "step_size.csv", .x = "alpha", .y = "asymptotic",
-                           .label = "TD, λ =", .where = {"learner=td"}, .split_by = "lambda"},
-                          {.csv = "step_size.csv", .x = "alpha", .y = "asymptotic",
-                           .label = "ETD, λ =", .where = {"learner=etd"}, .split_by = "lambda",
+               .series = {{.csv = "step_size.csv",
+                           .x = "alpha",
+                           .y = "asymptotic",
+                           .label = "TD, λ =",
+                           .where = {"learner=td"},
+                           .split_by = "lambda"},
+                          {.csv = "step_size.csv",
+                           .x = "alpha",
+                           .y = "asymptotic",
+                           .label = "ETD, λ =",
+                           .where = {"learner=etd"},
+                           .split_by = "lambda",
                            .style = "dashed"}},
                .logx = true,
                .logy = true,
@@ -221,11 +239,19 @@ void declare_plots(Report& report, const Analysis& a) {
                .title = "GTD(λ) over the step size, per η (figure 6.7)",
                .xlabel = "step size (0.1 x 2^x / 8)",
                .ylabel = "asymptotic MSRE",
-               .series = {{.csv = "gtd_eta.csv", .x = "alpha", .y = "asymptotic",
-                           .label = "λ = 0, η =", .where = {"lambda=0"}, .split_by = "eta"},
-                          {.csv = "gtd_eta.csv", .x = "alpha", .y = "asymptotic",
-                           .label = "λ = 0.95, η =", .where = {"lambda=0.95"},
-                           .split_by = "eta", .style = "dashed"}},
+               .series = {{.csv = "gtd_eta.csv",
+                           .x = "alpha",
+                           .y = "asymptotic",
+                           .label = "λ = 0, η =",
+                           .where = {"lambda=0"},
+                           .split_by = "eta"},
+                          {.csv = "gtd_eta.csv",
+                           .x = "alpha",
+                           .y = "asymptotic",
+                           .label = "λ = 0.95, η =",
+                           .where = {"lambda=0.95"},
+                           .split_by = "eta",
+                           .style = "dashed"}},
                .logx = true,
                .logy = true,
                .caption = "GTD(λ) at every η, λ = 0 solid and λ = 0.95 dashed (gtd_eta.csv)."});
@@ -233,11 +259,19 @@ void declare_plots(Report& report, const Analysis& a) {
                .title = "ETD(λ, β) over the step size, per β (figure 6.8)",
                .xlabel = "step size (0.1 x 2^x / 8)",
                .ylabel = "asymptotic MSRE",
-               .series = {{.csv = "etdb_beta.csv", .x = "alpha", .y = "asymptotic",
-                           .label = "λ = 0, β =", .where = {"lambda=0"}, .split_by = "beta"},
-                          {.csv = "etdb_beta.csv", .x = "alpha", .y = "asymptotic",
-                           .label = "λ = 0.95, β =", .where = {"lambda=0.95"},
-                           .split_by = "beta", .style = "dashed"}},
+               .series = {{.csv = "etdb_beta.csv",
+                           .x = "alpha",
+                           .y = "asymptotic",
+                           .label = "λ = 0, β =",
+                           .where = {"lambda=0"},
+                           .split_by = "beta"},
+                          {.csv = "etdb_beta.csv",
+                           .x = "alpha",
+                           .y = "asymptotic",
+                           .label = "λ = 0.95, β =",
+                           .where = {"lambda=0.95"},
+                           .split_by = "beta",
+                           .style = "dashed"}},
                .logx = true,
                .logy = true,
                .caption = "ETD(λ, β) at every β, λ = 0 solid and λ = 0.95 dashed "
@@ -295,11 +329,13 @@ Status write_report(const ExperimentOptions& options, const SweepSpec& spec,
   if (Status s = prose.append(report, "simplifications"); !s.ok()) return s;
   report.heading("Files and time");
   r.set("wall_seconds", wall);
-  for (const auto& [name, table] :
-       {std::pair<const char*, Table>{"best.csv", best}, {"curves.csv", curves_table(a)},
-        {"step_size.csv", step_size_table(a)}, {"lambda.csv", lambda_table(a)},
-        {"gtd_eta.csv", by_param_table(a, "gtd", "eta")},
-        {"etdb_beta.csv", by_param_table(a, "etdb", "beta")}, {"numbers.csv", numbers_table(r)}})
+  for (const auto& [name, table] : {std::pair<const char*, Table>{"best.csv", best},
+                                    {"curves.csv", curves_table(a)},
+                                    {"step_size.csv", step_size_table(a)},
+                                    {"lambda.csv", lambda_table(a)},
+                                    {"gtd_eta.csv", by_param_table(a, "gtd", "eta")},
+                                    {"etdb_beta.csv", by_param_table(a, "etdb", "beta")},
+                                    {"numbers.csv", numbers_table(r)}})
     if (Status s = report.write_csv(name, table); !s.ok()) return s;
   if (Status s = prose.append(report, "files-and-time",
                               {{"wall", wall},
@@ -332,9 +368,9 @@ Result<ExperimentResult> run_experiment(const ExperimentOptions& options) {
   Recordings recordings;
   if (Status s = recordings.record(spec, options); !s.ok()) return s;
   const double record_seconds = since(t0);
-  progress(options, kName,
-           fmt::format("recorded in {:.0f} s; sweeping {} cells", record_seconds,
-                       spec.cells().size()));
+  progress(
+      options, kName,
+      fmt::format("recorded in {:.0f} s; sweeping {} cells", record_seconds, spec.cells().size()));
   const SweepTask task = recordings.task();
   Result<SweepResult> swept = run_sweep(spec, task,
                                         {.out_dir = options.out_dir + "/sweep",

@@ -1,10 +1,10 @@
 // lego-light-seeker: the agent of the paper, built from the shipped horde
 // file, and Table 1's hand-coded weights.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <utility>
 #include <variant>
-
-#include <fmt/format.h>
 
 #include "experiments/common.h"
 #include "experiments/lego/lego.h"
@@ -60,8 +60,7 @@ Result<Question> read_question(const RobotInfo& robot) {
                      [&](const SensorInfo& i) { return i.name == sig.sensor; }))
       return bad(fmt::format("the lego robot has no sensor \"{}\"", sig.sensor));
   }
-  const char* names[] = {"light_left", "light_forward", "light_right", "at_goal",
-                         "manual_reset"};
+  const char* names[] = {"light_left", "light_forward", "light_right", "at_goal", "manual_reset"};
   std::array<std::size_t, 5> idx{};
   for (std::size_t k = 0; k < 5; ++k) {
     idx[k] = s.find_signal(names[k]);
@@ -150,10 +149,9 @@ std::size_t hand_coded_action(std::span<const double> left_middle_right) {
   return argmax(q);
 }
 
-Result<std::vector<double>> q_learning_step(std::span<const double> w,
-                                            std::span<const double> s_t, std::size_t a_t,
-                                            double r_tp1, std::span<const double> s_tp1,
-                                            double gamma_tp1) {
+Result<std::vector<double>> q_learning_step(std::span<const double> w, std::span<const double> s_t,
+                                            std::size_t a_t, double r_tp1,
+                                            std::span<const double> s_tp1, double gamma_tp1) {
   Result<std::unique_ptr<Robot>> robot = make_robot("lego", RobotOptions{});
   if (!robot.ok()) return robot.status();
   Result<Question> q = read_question(robot.value()->info());

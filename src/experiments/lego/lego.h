@@ -56,8 +56,8 @@ struct Question {
   HordeSpec spec;
   std::size_t demon_index = 0;
   const DemonSpec& demon() const { return spec.demons[demon_index]; }
-  double epsilon = 0.0;  // the behaviour's epsilon (the base agent's)
-  double gamma = 0.0;    // the demon's constant gamma (the base agent's)
+  double epsilon = 0.0;                           // the behaviour's epsilon (the base agent's)
+  double gamma = 0.0;                             // the demon's constant gamma (the base agent's)
   std::array<std::size_t, kReadings> readings{};  // Left, Middle, Right: signal indices
   std::size_t at_goal = 0, manual_reset = 0;      // signal indices
 };
@@ -83,9 +83,7 @@ class LinearAgent {
   // Valid until the slot is computed again.
   std::span<const SparseView> features(std::span<const double> signals, std::size_t slot);
 
-  std::size_t greedy(std::span<const SparseView> phi) const {
-    return learner_->greedy_action(phi);
-  }
+  std::size_t greedy(std::span<const SparseView> phi) const { return learner_->greedy_action(phi); }
 
   // One Widrow-Hoff step (eq. 4) with the Q-learning target (eq. 6):
   //   delta_t = r_{t+1} + gamma_{t+1} max_a w.phi(S_{t+1}, a) - w.phi(S_t, A_t)
@@ -117,10 +115,9 @@ std::size_t hand_coded_action(std::span<const double> left_middle_right);
 // from weights w (Table 1's layout: 5 rows of (left, middle, right)) for
 // the readings s_t = (left, middle, right), action a_t, reward r_tp1 and the
 // next readings s_tp1; returns the new weights in the same layout.
-Result<std::vector<double>> q_learning_step(std::span<const double> w,
-                                            std::span<const double> s_t, std::size_t a_t,
-                                            double r_tp1, std::span<const double> s_tp1,
-                                            double gamma_tp1);
+Result<std::vector<double>> q_learning_step(std::span<const double> w, std::span<const double> s_t,
+                                            std::size_t a_t, double r_tp1,
+                                            std::span<const double> s_tp1, double gamma_tp1);
 
 // ---- the paper's agents and their runs (runs.cc) -----------------------------------
 
@@ -159,10 +156,18 @@ struct Shape {
 // copy; 10 episodes fit Table 2's totals and best-3 averages, and the
 // hand-coded agent was run for 10). Five runs per agent, as the paper, and
 // that five-run experiment repeated 3 times to show its spread.
-inline constexpr Shape kFull{.episodes = 10, .runs_per_set = 5, .sets = 3, .max_steps = 1000,
-                             .all_agents = true, .noise_samples = 150};
-inline constexpr Shape kQuick{.episodes = 8, .runs_per_set = 2, .sets = 1, .max_steps = 600,
-                              .all_agents = false, .noise_samples = 30};
+inline constexpr Shape kFull{.episodes = 10,
+                             .runs_per_set = 5,
+                             .sets = 3,
+                             .max_steps = 1000,
+                             .all_agents = true,
+                             .noise_samples = 150};
+inline constexpr Shape kQuick{.episodes = 8,
+                              .runs_per_set = 2,
+                              .sets = 1,
+                              .max_steps = 600,
+                              .all_agents = false,
+                              .noise_samples = 30};
 // The quick mode's learning agent: the one that learns fastest here (its
 // first episodes are the shortest), so that a short run shows the finding.
 inline constexpr std::string_view kQuickAgent = "eps0.1_oiv";
@@ -194,7 +199,7 @@ struct AgentSummary {
   double resets = 0.0, resets_se = 0.0;
   double mean_steps = 0.0;  // per episode, over every episode of every run
   double resets_per_10 = 0.0;
-  double not_reached = 0.0;  // episodes that ran out of steps, in all
+  double not_reached = 0.0;             // episodes that ran out of steps, in all
   std::vector<double> curve, curve_se;  // steps per episode, over all runs
   std::vector<double> weights;          // the final weights' mean, Table 1's layout
 };

@@ -1,17 +1,18 @@
 // lego-light-seeker: the experiment and its report (its prose is
 // src/experiments/templates/lego-light-seeker.md).
+#include "horde/report/report.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <utility>
 
-#include <fmt/format.h>
-
 #include "experiments/common.h"
 #include "experiments/experiments.h"
 #include "experiments/lego/lego.h"
 #include "experiments/report_template.h"
-#include "horde/report/report.h"
 
 namespace horde::experiments {
 namespace lego {
@@ -65,11 +66,10 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
     const AgentConfig& c = agents[i];
     const AgentSummary& s = summaries[i];
     const std::string table = c.hand_coded ? "1" : (c.gamma != q.gamma ? "3" : "2");
-    const std::string init =
-        c.hand_coded ? "Table 1" : fmt::format("[{:g}, {:g})", c.w_lo, c.w_hi);
-    tables.add({c.label, table, c.epsilon, c.gamma, init, s.total, s.total_se, s.best3,
-                s.best3_se, s.resets, s.resets_se, s.mean_steps, s.not_reached, c.paper_total,
-                c.paper_best3, c.paper_resets});
+    const std::string init = c.hand_coded ? "Table 1" : fmt::format("[{:g}, {:g})", c.w_lo, c.w_hi);
+    tables.add({c.label, table, c.epsilon, c.gamma, init, s.total, s.total_se, s.best3, s.best3_se,
+                s.resets, s.resets_se, s.mean_steps, s.not_reached, c.paper_total, c.paper_best3,
+                c.paper_resets});
     for (std::size_t e = 0; e < s.curve.size(); ++e)
       curves.add({c.key, static_cast<std::int64_t>(e + 1), s.curve[e], s.curve_se[e]});
     if (c.hand_coded) {
@@ -135,29 +135,46 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
   std::vector<PlotSeries> fig3, fig4;
   for (const AgentConfig& c : agents) {
     if (c.hand_coded) continue;
-    PlotSeries s{.csv = "episodes.csv", .x = "episode", .y = "steps", .label = c.label,
-                 .yerr = "steps_se", .where = {"agent=" + c.key}};
+    PlotSeries s{.csv = "episodes.csv",
+                 .x = "episode",
+                 .y = "steps",
+                 .label = c.label,
+                 .yerr = "steps_se",
+                 .where = {"agent=" + c.key}};
     if (c.gamma == q.gamma) fig3.push_back(s);
     if (c.epsilon == 0.2 && c.w_hi < 1.0) fig4.push_back(s);
   }
   report.plot({.file = "figure3.png",
                .title = "Figure 3: steps per episode (mean over runs)",
-               .xlabel = "episode", .ylabel = "steps to the goal", .series = fig3,
+               .xlabel = "episode",
+               .ylabel = "steps to the goal",
+               .series = fig3,
                .caption = "epsilon 0.1 / 0.2 with small random (rand.) or optimistic (OIV) "
                           "initial weights; bands: standard error over runs."});
   report.plot({.file = "figure4.png",
                .title = "Figure 4: effect of the discount rate (epsilon 0.2, rand.)",
-               .xlabel = "episode", .ylabel = "steps to the goal", .series = fig4,
+               .xlabel = "episode",
+               .ylabel = "steps to the goal",
+               .series = fig4,
                .caption = "gamma = 0 is Table 2's epsilon = 0.2, rand. agent."});
   report.heading("Figure 2: the light sensor's noise");
   report.table(noise_stats);
   report.plot({.file = "figure2.png",
                .title = "Figure 2: light samples at two light levels",
-               .xlabel = "sample", .ylabel = "light reading",
-               .series = {{.csv = "figure2_samples.csv", .x = "sample", .y = "reading",
-                           .where = {"level=22.5"}, .split_by = "level", .style = "points"},
-                          {.csv = "figure2_samples.csv", .x = "sample", .y = "reading",
-                           .where = {"level=60"}, .split_by = "level", .style = "points"}},
+               .xlabel = "sample",
+               .ylabel = "light reading",
+               .series = {{.csv = "figure2_samples.csv",
+                           .x = "sample",
+                           .y = "reading",
+                           .where = {"level=22.5"},
+                           .split_by = "level",
+                           .style = "points"},
+                          {.csv = "figure2_samples.csv",
+                           .x = "sample",
+                           .y = "reading",
+                           .where = {"level=60"},
+                           .split_by = "level",
+                           .style = "points"}},
                .caption = "Readings straight ahead at two distances from the lamp (one sample "
                           "per reseeded reading)."});
   report.heading("Simplifications");

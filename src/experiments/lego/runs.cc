@@ -20,10 +20,10 @@ std::vector<AgentConfig> all_agents(const Question& q) {
   a.push_back({"gamma0.2", "gamma=0.2", 0.2, 0.2, 0.0, 0.1, false, 498, 29.9, 29});
   a.push_back({"gamma0.5", "gamma=0.5", 0.2, 0.5, 0.0, 0.1, false, 479, 29.1, 17});
   a.push_back({"hand_coded", "hand-coded, epsilon=0", 0.0, 0.0, 0.0, 0.0, true, kNaN, kNaN, kNaN});
-  a.push_back({"hand_coded_eps0.1", "hand-coded, epsilon=0.1", 0.1, 0.0, 0.0, 0.0, true, kNaN,
-               kNaN, kNaN});
-  a.push_back({"hand_coded_eps0.2", "hand-coded, epsilon=0.2", 0.2, 0.0, 0.0, 0.0, true, kNaN,
-               kNaN, kNaN});
+  a.push_back(
+      {"hand_coded_eps0.1", "hand-coded, epsilon=0.1", 0.1, 0.0, 0.0, 0.0, true, kNaN, kNaN, kNaN});
+  a.push_back(
+      {"hand_coded_eps0.2", "hand-coded, epsilon=0.2", 0.2, 0.0, 0.0, 0.0, true, kNaN, kNaN, kNaN});
   return a;
 }
 
@@ -54,7 +54,8 @@ Result<RunResult> run_agent(const Question& q, const AgentConfig& c, std::uint64
   }
   auto choose = [&](std::span<const SparseView> phi) {
     if (rng.uniform() < c.epsilon)  // "an arbitrary action ... using a uniform distribution"
-      return std::min<std::size_t>(kActions - 1, static_cast<std::size_t>(rng.uniform() * kActions));
+      return std::min<std::size_t>(kActions - 1,
+                                   static_cast<std::size_t>(rng.uniform() * kActions));
     return agent.greedy(phi);
   };
   // Reads the robot's state into the question's signals (S_t's, then S_t+1's).

@@ -1,6 +1,8 @@
 // horde-spinning-control: the evaluation runs, learning off: each snapshot's
 // greedy policies, the behaviour's own runs, the upper bound's constant
 // actions and figure 4's traces.
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -8,8 +10,6 @@
 #include <numbers>
 #include <optional>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "experiments/action_values.h"
 #include "experiments/spinning_control/spinning_control.h"
@@ -50,7 +50,7 @@ class RobotPool {
 struct Controller {
   const Snapshot* snapshot = nullptr;  // the greedy policy of snapshot->w[weights]
   std::size_t weights = 0;
-  int constant = -1;                   // >= 0: always this action
+  int constant = -1;  // >= 0: always this action
   // Otherwise the paper's biased random behaviour, with this bias.
   double repeat = 0.5;
 };
@@ -60,8 +60,8 @@ struct Controller {
 // S_steps; `headings`, when given, gets the heading (degrees, from the
 // magnetometer) of S_0 .. S_steps.
 Result<std::vector<double>> run_episode(const Setup& s, Robot& robot, const Controller& control,
-                                        double start_heading, std::size_t steps,
-                                        std::uint64_t seed, std::vector<double>* headings = nullptr) {
+                                        double start_heading, std::size_t steps, std::uint64_t seed,
+                                        std::vector<double>* headings = nullptr) {
   if (Status st = robot.set("start_heading", fmt::format("{}", start_heading)); !st.ok()) return st;
   robot.reset(seed);
   const HordeSpec& spec = s.spec;
@@ -106,7 +106,6 @@ Result<std::vector<double>> run_episode(const Setup& s, Robot& robot, const Cont
   return sums;
 }
 
-
 }  // namespace
 
 Status evaluate(const Setup& s, const Plan& plan, const std::vector<Snapshot>& offpolicy,
@@ -115,7 +114,7 @@ Status evaluate(const Setup& s, const Plan& plan, const std::vector<Snapshot>& o
   const std::size_t n_demons = s.spec.demons.size();
   const std::size_t per_point = plan.start_headings.size() * plan.repetitions;
   struct Job {
-    CurvePoint* point = nullptr;  // a learning-curve evaluation
+    CurvePoint* point = nullptr;         // a learning-curve evaluation
     std::vector<double>* row = nullptr;  // a behaviour or upper-bound run: every demon's sensor
     Controller control;
     std::size_t demon = 0, slot = 0;
@@ -163,17 +162,17 @@ Status evaluate(const Setup& s, const Plan& plan, const std::vector<Snapshot>& o
   // had to turn could only approach.
   for (std::size_t a = 0; a < s.spec.actions.size(); ++a)
     for (std::size_t h = 0; h < plan.oracle_headings; ++h)
-      out->oracle_label.push_back(fmt::format(
-          "{} from {}", s.spec.actions[a], 360.0 * static_cast<double>(h) /
-                                                 static_cast<double>(plan.oracle_headings)));
+      out->oracle_label.push_back(
+          fmt::format("{} from {}", s.spec.actions[a],
+                      360.0 * static_cast<double>(h) / static_cast<double>(plan.oracle_headings)));
   out->oracle.assign(out->oracle_label.size(), std::vector<double>(n_demons));
   for (std::size_t a = 0, i = 0; a < s.spec.actions.size(); ++a)
     for (std::size_t h = 0; h < plan.oracle_headings; ++h, ++i)
-      jobs.push_back({.row = &out->oracle[i],
-                      .control = {.constant = static_cast<int>(a)},
-                      .heading = 360.0 * static_cast<double>(h) /
-                                 static_cast<double>(plan.oracle_headings),
-                      .seed = derive_seed(options.seed, {13, a, h})});
+      jobs.push_back(
+          {.row = &out->oracle[i],
+           .control = {.constant = static_cast<int>(a)},
+           .heading = 360.0 * static_cast<double>(h) / static_cast<double>(plan.oracle_headings),
+           .seed = derive_seed(options.seed, {13, a, h})});
 
   RunProgress ticker(options, kName, "evaluation runs", jobs.size() + n_demons,
                      std::chrono::seconds(5));

@@ -21,8 +21,10 @@ class SpinBehaviour final : public Behaviour {
   SpinBehaviour(const HordeSpec& spec, double repeat, std::uint64_t seed)
       : own_(spec.behaviour != kNone), repeat_(repeat), rng_(seed), probs_(spec.actions.size()) {}
   ActionChoice choose(const Horde& horde, std::uint64_t /*t*/) override {
-    if (own_) horde.behaviour(probs_);
-    else biased_random_probabilities(previous_, repeat_, probs_);
+    if (own_)
+      horde.behaviour(probs_);
+    else
+      biased_random_probabilities(previous_, repeat_, probs_);
     const std::size_t a = rng_.pick(probs_);
     previous_ = static_cast<int>(a);
     return {.action = a, .b = probs_[a]};
@@ -77,8 +79,7 @@ class SnapshotObserver final : public RunObserver {
 }  // namespace
 
 Result<std::vector<Snapshot>> learn(const Setup& s, const HordeSpec& spec, const Plan& plan,
-                                    std::uint64_t steps, std::uint64_t every,
-                                    std::uint64_t seed) {
+                                    std::uint64_t steps, std::uint64_t every, std::uint64_t seed) {
   Result<std::unique_ptr<Horde>> made = Horde::create(spec);
   if (!made.ok()) return made.status();
   RobotOptions ro = s.robot;
@@ -115,6 +116,5 @@ Result<HordeSpec> onpolicy_spec(const HordeSpec& spec, std::size_t k, double eps
   if (Status st = validate(one); !st.ok()) return st;
   return one;
 }
-
 
 }  // namespace horde::experiments::spinning_control

@@ -1,10 +1,10 @@
 // horde-spinning-control: the question (the file's, with normalised rewards
 // and step sizes per active feature), the paper's behaviour and the plan.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <memory>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "experiments/spinning_control/spinning_control.h"
 
@@ -37,11 +37,11 @@ struct Normalisation {
   double lo, hi;
 };
 constexpr Normalisation kNormalisations[] = {
-    {"ir", 0.0, 255.0},              // reading 0-255
-    {"beacon", 0.0, 255.0},          // reading 0-255, flashing: its best average is ~0.5 of its peak
-    {"mag_", -13.0, 13.0},           // the 13 uT horizontal field
-    {"wheel", -10.0, 10.0},          // the commanded +-10 rad/s
-    {"thermal", 22.0, 52.0},         // 22 degC ambient + at most 30 near the lamp
+    {"ir", 0.0, 255.0},       // reading 0-255
+    {"beacon", 0.0, 255.0},   // reading 0-255, flashing: its best average is ~0.5 of its peak
+    {"mag_", -13.0, 13.0},    // the 13 uT horizontal field
+    {"wheel", -10.0, 10.0},   // the commanded +-10 rad/s
+    {"thermal", 22.0, 52.0},  // 22 degC ambient + at most 30 near the lamp
     {"light", 0.0, 1023.0},
 };
 
@@ -61,11 +61,13 @@ double normalise(std::string_view sensor, double reading) {
 Result<HordeSpec> spinning_question(HordeSpec spec) {
   for (DemonSpec& d : spec.demons) {
     if (d.cumulant.kind != Expression::Kind::kSignal)
-      return Status::InvalidArgument(fmt::format("demon \"{}\": the cumulant must be a sensor", d.name));
+      return Status::InvalidArgument(
+          fmt::format("demon \"{}\": the cumulant must be a sensor", d.name));
     const std::string& sensor = spec.signals[d.cumulant.index].name;
     const Normalisation* n = find_normalisation(sensor);
     if (!n)
-      return Status::InvalidArgument(fmt::format("demon \"{}\": no range known for \"{}\"", d.name, sensor));
+      return Status::InvalidArgument(
+          fmt::format("demon \"{}\": no range known for \"{}\"", d.name, sensor));
     Expression r;
     r.kind = Expression::Kind::kFormula;
     r.text = fmt::format("({} - ({})) / {}", sensor, n->lo, n->hi - n->lo);
@@ -110,8 +112,8 @@ Result<Setup> make_setup(std::uint64_t seed) {
   if (!robot.ok()) return robot.status();
   const RobotInfo& info = robot.value()->info();
   if (robot.value()->action_set().actions != s.spec.actions)
-    return Status::InvalidArgument(std::string(kName) +
-                                   ": the horde file's actions are not the Critterbot's rotate set");
+    return Status::InvalidArgument(
+        std::string(kName) + ": the horde file's actions are not the Critterbot's rotate set");
   auto sensor_index = [&](const std::string& name) {
     for (std::size_t i = 0; i < info.sensors.size(); ++i)
       if (info.sensors[i].name == name) return i;
@@ -125,7 +127,8 @@ Result<Setup> make_setup(std::uint64_t seed) {
         s.signal_sensor[d.cumulant.index] == kNone || d.feature_set != s.spec.demons[0].feature_set)
       return Status::InvalidArgument(fmt::format(
           "{}: demon \"{}\" must be a control demon whose cumulant is a sensor, over the first "
-          "demon's features", kName, d.name));
+          "demon's features",
+          kName, d.name));
     s.cumulant_sensor.push_back(s.robot_sensor[s.signal_sensor[d.cumulant.index]]);
     s.cumulant_name.push_back(s.spec.signals[d.cumulant.index].name);
   }
@@ -135,8 +138,7 @@ Result<Setup> make_setup(std::uint64_t seed) {
   Result<HordeSpec> question = spinning_question(std::move(s.spec));
   if (!question.ok()) return question.status();
   s.spec = std::move(question).value();
-  if (Status st = check_features_read_sensors(kName, s.spec, s, s.feature_set); !st.ok())
-    return st;
+  if (Status st = check_features_read_sensors(kName, s.spec, s, s.feature_set); !st.ok()) return st;
   s.mag_x = sensor_index("mag_x");
   s.mag_y = sensor_index("mag_y");
   return s;

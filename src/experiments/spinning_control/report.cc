@@ -1,19 +1,20 @@
 // horde-spinning-control: the experiment and its report (its prose is
 // src/experiments/templates/horde-spinning-control.md).
+#include "horde/report/report.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <utility>
 
-#include <fmt/format.h>
-#include <fmt/ranges.h>
-
 #include "experiments/common.h"
 #include "experiments/experiments.h"
 #include "experiments/report_template.h"
 #include "experiments/spinning_control/spinning_control.h"
-#include "horde/report/report.h"
 #include "horde/util/random.h"
 
 namespace horde::experiments {
@@ -104,11 +105,12 @@ Status write_report(const Setup& s, const Plan& plan, const Results& r,
     for (std::size_t t = 0; t < h.size(); ++t)
       traces.add({s.spec.demons[k].name, findings[k].sensor, static_cast<std::int64_t>(t), h[t]});
   }
-  for (const auto& [file, table] : {std::pair<const char*, const Table*>{"learning_curves.csv", &curves},
-                                    {"evaluation_runs.csv", &runs},
-                                    {"summary.csv", &summary},
-                                    {"upper_bound_runs.csv", &oracle},
-                                    {"policy_headings.csv", &traces}})
+  for (const auto& [file, table] :
+       {std::pair<const char*, const Table*>{"learning_curves.csv", &curves},
+        {"evaluation_runs.csv", &runs},
+        {"summary.csv", &summary},
+        {"upper_bound_runs.csv", &oracle},
+        {"policy_headings.csv", &traces}})
     if (Status st = report.write_csv(file, *table); !st.ok()) return st;
 
   report.heading("What the paper did");
@@ -144,30 +146,41 @@ Status write_report(const Setup& s, const Plan& plan, const Results& r,
     return st;
   report.heading("Results");
   report.table(summary);
-  report.plot({.file = "learning_curves.png",
-               .title = "Off-policy learning curves (figure 5)",
-               .xlabel = "time steps of off-policy training",
-               .ylabel = "mean normalised reward, greedy policy, learning off",
-               .series = {{.csv = "learning_curves.csv", .x = "step", .y = "mean",
-                           .label = "", .yerr = "se", .where = {"phase=off-policy"},
-                           .split_by = "sensor"}},
-               .caption = fmt::format("Each point: {} evaluation runs of {} steps.",
-                                      plan.start_headings.size() * plan.repetitions,
-                                      plan.eval_steps)});
+  report.plot(
+      {.file = "learning_curves.png",
+       .title = "Off-policy learning curves (figure 5)",
+       .xlabel = "time steps of off-policy training",
+       .ylabel = "mean normalised reward, greedy policy, learning off",
+       .series = {{.csv = "learning_curves.csv",
+                   .x = "step",
+                   .y = "mean",
+                   .label = "",
+                   .yerr = "se",
+                   .where = {"phase=off-policy"},
+                   .split_by = "sensor"}},
+       .caption = fmt::format("Each point: {} evaluation runs of {} steps.",
+                              plan.start_headings.size() * plan.repetitions, plan.eval_steps)});
   report.plot({.file = "onpolicy_curves.png",
                .title = "One demon at a time, learned on-policy",
                .xlabel = "time steps of on-policy training",
                .ylabel = "mean normalised reward, greedy policy, learning off",
-               .series = {{.csv = "learning_curves.csv", .x = "step", .y = "mean",
-                           .label = "", .yerr = "se", .where = {"phase=on-policy"},
+               .series = {{.csv = "learning_curves.csv",
+                           .x = "step",
+                           .y = "mean",
+                           .label = "",
+                           .yerr = "se",
+                           .where = {"phase=on-policy"},
                            .split_by = "sensor"}},
                .caption = "Compare with the off-policy curves, where all eight learned at once."});
   report.plot({.file = "policy_headings.png",
                .title = "The final policies from the standard start (figure 4)",
                .xlabel = "time step (0.1 s)",
                .ylabel = "heading (degrees, unwrapped)",
-               .series = {{.csv = "policy_headings.csv", .x = "step", .y = "heading_deg",
-                           .label = "", .split_by = "sensor"}},
+               .series = {{.csv = "policy_headings.csv",
+                           .x = "step",
+                           .y = "heading_deg",
+                           .label = "",
+                           .split_by = "sensor"}},
                .caption = "The heading from the magnetometer under each demon's greedy policy."});
   report.heading("Simplifications");
   if (Status st = prose.append(report, "simplifications"); !st.ok()) return st;

@@ -62,8 +62,7 @@ void biased_random_probabilities(int previous, double repeat, std::span<double> 
 
 // The first evaluation point whose score reaches `target`, or NaN when none
 // does: the steps a learner needed to become that competent.
-double steps_to_reach(std::span<const double> steps, std::span<const double> scores,
-                      double target);
+double steps_to_reach(std::span<const double> steps, std::span<const double> scores, double target);
 
 // A sensor's reading scaled by its physical range (docs/robots/critterbot.md)
 // to about [0, 1], the paper's "approximately normalized" reward.
@@ -91,15 +90,15 @@ struct Plan {
   std::uint64_t offpolicy_every = 10'000;   // "occasionally interrupted learning"
   std::uint64_t onpolicy_steps = 50'000;    // twice the paper's ~25,000
   std::uint64_t onpolicy_every = 2'500;
-  double onpolicy_epsilon = 0.1;            // the paper does not say; see the report
+  double onpolicy_epsilon = 0.1;                  // the paper does not say; see the report
   std::vector<std::size_t> onpolicy_demons = {};  // empty: every demon
-  std::size_t eval_steps = 250;             // "for 250 time steps"
-  std::size_t repetitions = 10;             // "ten times from each of three ..."
+  std::size_t eval_steps = 250;                   // "for 250 time steps"
+  std::size_t repetitions = 10;                   // "ten times from each of three ..."
   std::vector<double> start_headings = {0.0, 120.0, 240.0};  // "... starting positions (angles)"
-  std::size_t oracle_headings = 36;         // the upper bound's stationary headings
-  std::size_t trace_steps = 100;            // figure 4's motions
-  double repeat = 0.5;                      // "a bias (50% probability) toward repeating"
-  double competence = 0.9;                  // the fraction of the off-policy gain to reach
+  std::size_t oracle_headings = 36;  // the upper bound's stationary headings
+  std::size_t trace_steps = 100;     // figure 4's motions
+  double repeat = 0.5;               // "a bias (50% probability) toward repeating"
+  double competence = 0.9;           // the fraction of the off-policy gain to reach
 };
 Plan make_plan(bool quick);
 

@@ -4,14 +4,14 @@
 // atomically (util/atomic_file.h: a temporary file, flushed to disk and
 // renamed), so a cell file is either whole or absent; one that does not read
 // back exactly is recomputed, never trusted.
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <optional>
 #include <string_view>
-
-#include <fmt/format.h>
 
 #include "experiments/sweep/sweep_internal.h"
 

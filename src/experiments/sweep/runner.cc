@@ -2,8 +2,6 @@
 // the cells of a sweep on a pool of threads, keeps each finished cell on disk
 // so that a restarted sweep resumes (cells.cc), and writes the tidy results,
 // the per-setting summary and the standard plots (outputs.cc).
-#include "horde/experiments/sweep.h"
-
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -26,6 +24,7 @@
 #include <vector>
 
 #include "experiments/sweep/sweep_internal.h"
+#include "horde/experiments/sweep.h"
 #include "horde/util/atomic_file.h"
 
 namespace horde {
@@ -276,8 +275,8 @@ class CellRunner {
         flat.values.insert(flat.values.end(), r.metrics.begin(), r.metrics.end());
       }
       const std::string key = cell_key(task_, options_.quick, cell);
-      if (Status w =
-              write_file_atomically((cells_dir_ / cell_file_name(key)).string(), cell_text(key, task_, flat));
+      if (Status w = write_file_atomically((cells_dir_ / cell_file_name(key)).string(),
+                                           cell_text(key, task_, flat));
           !w.ok())
         return with_cell(cell, w, "");
       *out = std::move(flat);
@@ -302,7 +301,6 @@ class CellRunner {
 };
 
 }  // namespace
-
 
 Result<SweepResult> run_sweep(const SweepSpec& spec, const SweepTask& task,
                               const SweepOptions& options) {

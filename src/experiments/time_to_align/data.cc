@@ -1,9 +1,9 @@
 // thesis-time-to-align: the question on the robot and the recorded batches.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "experiments/common.h"
 #include "experiments/time_to_align/time_to_align.h"
@@ -38,9 +38,7 @@ double trajectory_return(std::span<const double> cumulants, std::span<const doub
   return r.g;
 }
 
-std::vector<double> test_start_headings() {
-  return {kStartHeadings.begin(), kStartHeadings.end()};
-}
+std::vector<double> test_start_headings() { return {kStartHeadings.begin(), kStartHeadings.end()}; }
 
 // ---- The question, evaluated on the robot's readings -------------------------
 

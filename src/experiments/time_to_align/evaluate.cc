@@ -50,8 +50,8 @@ Result<std::vector<double>> baseline_returns_from(bool random, std::size_t start
     ForwardReturn g;
     int previous = -1;
     for (std::size_t k = 0; k < kTestSteps && g.open(); ++k) {
-      const std::size_t a = random ? behaviour_action(previous, probs, rng)
-                                   : (q.signal(o) > 0.0 ? right : left);
+      const std::size_t a =
+          random ? behaviour_action(previous, probs, rng) : (q.signal(o) > 0.0 ? right : left);
       previous = static_cast<int>(a);
       if (Status st = step(*robot.value(), a, q, readings); !st.ok()) return st;
       g.add(q.cumulant(), q.terminal(), q.gamma());

@@ -1,16 +1,17 @@
 // thesis-time-to-align, the experiment: the thesis' selected settings run as
 // a sweep, every cell's output kept, the baselines, and (full mode) the
 // study of Greedy-GQ's second step size.
+#include "experiments/time_to_align/experiment.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <limits>
 #include <utility>
 
-#include <fmt/format.h>
-
 #include "experiments/common.h"
 #include "experiments/experiments.h"
-#include "experiments/time_to_align/experiment.h"
 
 namespace horde::experiments {
 namespace time_to_align {
@@ -131,8 +132,8 @@ Result<Baselines> run_baselines(const ExperimentOptions& options) {
     const bool random = k < n;
     const std::size_t start = k % n;
     // The optimal policy barely depends on the noise: a few episodes do.
-    auto r = baseline_returns_from(random, start, options.seed,
-                                   random ? repeats : kQuickRandomRepeats);
+    auto r =
+        baseline_returns_from(random, start, options.seed, random ? repeats : kQuickRandomRepeats);
     if (!r.ok()) return r.status();
     (random ? b.random : b.optimal)[start] = std::move(r).value();
     return Status::Ok();

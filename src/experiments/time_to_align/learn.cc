@@ -1,10 +1,10 @@
 // thesis-time-to-align: one sweep cell learns over its run's batches and is
 // tested at the evaluation points; the sweep task.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "experiments/experiments.h"
 #include "experiments/time_to_align/time_to_align.h"

@@ -1,12 +1,12 @@
 // thesis-time-to-align: the report (its prose is
 // src/experiments/templates/thesis-time-to-align.md) and its CSVs.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
-
-#include <fmt/format.h>
-#include <fmt/ranges.h>
 
 #include "experiments/common.h"
 #include "experiments/report_template.h"
@@ -132,27 +132,42 @@ void declare_plots(const Findings& f, const std::vector<std::string>& actions,
              .title = "Time to align: mean return over runs",
              .xlabel = "evaluation point (steps of behaviour data)",
              .ylabel = "return (steps to alignment, negated)",
-             .caption = "Mean over runs of the mean return from the 4 starts, with the "
-                        "standard error over runs; dashed: the random behaviour and the "
-                        "optimal policy (returns_mean.csv, reference.csv)."};
+             .caption =
+                 "Mean over runs of the mean return from the 4 starts, with the "
+                 "standard error over runs; dashed: the random behaviour and the "
+                 "optimal policy (returns_mean.csv, reference.csv)."};
   for (const LearnerResult& r : f.results)
-    p.series.push_back({.csv = "returns_mean.csv", .x = "step", .y = "return",
-                        .label = learner_title(r.learner), .yerr = "stderr",
+    p.series.push_back({.csv = "returns_mean.csv",
+                        .x = "step",
+                        .y = "return",
+                        .label = learner_title(r.learner),
+                        .yerr = "stderr",
                         .where = {"learner=" + r.learner}});
   for (const char* policy : {"policy=random behaviour", "policy=optimal policy"})
-    p.series.push_back({.csv = "reference.csv", .x = "step", .y = "return", .where = {policy},
-                        .split_by = "policy", .style = "dashed"});
+    p.series.push_back({.csv = "reference.csv",
+                        .x = "step",
+                        .y = "return",
+                        .where = {policy},
+                        .split_by = "policy",
+                        .style = "dashed"});
   report.plot(std::move(p));
   for (const LearnerResult& r : f.results)
     report.plot({.file = fmt::format("figure-7-4-{}.png", r.learner),
                  .title = learner_title(r.learner),
                  .xlabel = "evaluation point (steps)",
                  .ylabel = "return",
-                 .series = {{.csv = "returns.csv", .x = "step", .y = "return", .label = "run",
-                             .where = {"learner=" + r.learner}, .split_by = "run",
+                 .series = {{.csv = "returns.csv",
+                             .x = "step",
+                             .y = "return",
+                             .label = "run",
+                             .where = {"learner=" + r.learner},
+                             .split_by = "run",
                              .style = "dashed"},
-                            {.csv = "returns_mean.csv", .x = "step", .y = "return",
-                             .label = "mean over runs", .where = {"learner=" + r.learner}}},
+                            {.csv = "returns_mean.csv",
+                             .x = "step",
+                             .y = "return",
+                             .label = "mean over runs",
+                             .where = {"learner=" + r.learner}}},
                  .caption = fmt::format("As AAMAS figure 13: {} ({}), each run dashed, the mean "
                                         "solid (returns.csv).",
                                         learner_title(r.learner), r.setting)});
@@ -165,11 +180,15 @@ void declare_plots(const Findings& f, const std::vector<std::string>& actions,
                .xlabel = "orientation",
                .ylabel = "q(orientation, a)",
                .vlines = {0.0},
-               .caption = "Action values after the last step, mean over runs (action_values.csv; "
-                          "each run in action_values_runs.csv). The optimal policy turns right "
-                          "for orientations in (0, 1] and left below 0."};
+               .caption =
+                   "Action values after the last step, mean over runs (action_values.csv; "
+                   "each run in action_values_runs.csv). The optimal policy turns right "
+                   "for orientations in (0, 1] and left below 0."};
     for (const std::string& a : actions)
-      q.series.push_back({.csv = "action_values.csv", .x = "orientation", .y = a, .label = a,
+      q.series.push_back({.csv = "action_values.csv",
+                          .x = "orientation",
+                          .y = a,
+                          .label = a,
                           .where = {"learner=" + r.learner}});
     report.plot(std::move(q));
   }
@@ -189,9 +208,9 @@ FindingTexts finding_texts(const Findings& f, const ExperimentResult& result,
     const double sd = result.number("stddev_final_" + r.learner);
     t.ranking += fmt::format("{}{} {:.1f} (sd {:.1f})", t.ranking.empty() ? "" : ", ",
                              learner_title(r.learner), m, sd);
-    t.short_way += fmt::format("{}{} {:.0f}%", t.short_way.empty() ? "" : ", ",
-                               learner_title(r.learner),
-                               100.0 * result.number("short_way_final_" + r.learner));
+    t.short_way +=
+        fmt::format("{}{} {:.0f}%", t.short_way.empty() ? "" : ", ", learner_title(r.learner),
+                    100.0 * result.number("short_way_final_" + r.learner));
     // The first evaluation point whose mean is within 5 steps of optimal.
     std::string first = "never";
     for (std::size_t p = 0; p < r.points(); ++p)
@@ -199,8 +218,8 @@ FindingTexts finding_texts(const Findings& f, const ExperimentResult& result,
         first = fmt::format("{} steps", r.runs.front()->rows[p].x);
         break;
       }
-    t.faster += fmt::format("{}{}: {}", t.faster.empty() ? "" : "; ", learner_title(r.learner),
-                            first);
+    t.faster +=
+        fmt::format("{}{}: {}", t.faster.empty() ? "" : "; ", learner_title(r.learner), first);
   }
   return t;
 }
@@ -249,7 +268,8 @@ Result<ExperimentResult> write_report(const ExperimentOptions& options, const Fi
   result.set("return_random", random_return);
   result.set("return_optimal", optimal_return);
   for (double step : steps) {
-    reference.add({std::string("random behaviour"), static_cast<std::int64_t>(step), random_return});
+    reference.add(
+        {std::string("random behaviour"), static_cast<std::int64_t>(step), random_return});
     reference.add({std::string("optimal policy"), static_cast<std::int64_t>(step), optimal_return});
   }
   Table baseline_table({"policy", "start_heading", "episode", "return"});
@@ -290,33 +310,33 @@ Result<ExperimentResult> write_report(const ExperimentOptions& options, const Fi
   report.heading("What the thesis did");
   if (Status s = prose.append(report, "what-the-thesis-did"); !s.ok()) return s;
   report.heading("What we did");
-  if (Status s = prose.append(
-          report, "what-we-did",
-          {{"batches", batches},
-           {"batch_steps", kBatchSteps},
-           {"aligned_jitter", kAlignedJitter},
-           {"opposite_jitter", kOppositeJitter},
-           {"seed", f.spec->seed},
-           {"start_headings", fmt::format("{}", fmt::join(kStartHeadings, ", "))},
-           {"test_steps", kTestSteps},
-           {"random_repeats", repeats},
-           {"aligned_percent", 100.0 * result.number("behaviour_aligned_fraction")},
-           {"quick_note", quick_note}});
+  if (Status s =
+          prose.append(report, "what-we-did",
+                       {{"batches", batches},
+                        {"batch_steps", kBatchSteps},
+                        {"aligned_jitter", kAlignedJitter},
+                        {"opposite_jitter", kOppositeJitter},
+                        {"seed", f.spec->seed},
+                        {"start_headings", fmt::format("{}", fmt::join(kStartHeadings, ", "))},
+                        {"test_steps", kTestSteps},
+                        {"random_repeats", repeats},
+                        {"aligned_percent", 100.0 * result.number("behaviour_aligned_fraction")},
+                        {"quick_note", quick_note}});
       !s.ok())
     return s;
   declare_plots(f, actions, final_step, summary, report);
 
   report.heading("Findings, ours beside the thesis'");
-  if (Status s = prose.append(
-          report, "findings",
-          {{"optimal_return", optimal_return},
-           {"random_return", random_return},
-           {"final_step", final_step},
-           {"short_way", texts.short_way},
-           {"ranking", texts.ranking},
-           {"best_mean", leaders(f.results, result, "return_final_", +1.0, 0.5)},
-           {"smallest_spread", leaders(f.results, result, "stddev_final_", -1.0, 0.5)},
-           {"first_within_5", texts.faster}});
+  if (Status s =
+          prose.append(report, "findings",
+                       {{"optimal_return", optimal_return},
+                        {"random_return", random_return},
+                        {"final_step", final_step},
+                        {"short_way", texts.short_way},
+                        {"ranking", texts.ranking},
+                        {"best_mean", leaders(f.results, result, "return_final_", +1.0, 0.5)},
+                        {"smallest_spread", leaders(f.results, result, "stddev_final_", -1.0, 0.5)},
+                        {"first_within_5", texts.faster}});
       !s.ok())
     return s;
   if (f.eta_study) {
