@@ -228,14 +228,18 @@ if(HORDE_BUILD_TESTS)
   # fail to link, and the same call from the right layer must link.
   add_subdirectory(tests/layering)
 
-  # Every tracked file stays inside the repository, speaks of the project
-  # alone, and is formatted (scripts/check-repository.py).
-  find_program(HORDE_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  # Every tracked file stays inside the repository and speaks of the project
+  # alone (scripts/check-repository.py); every include respects the layers
+  # (scripts/check-layers.py); every C++ file is formatted as .clang-format
+  # says (scripts/check-format.py).
   add_test(NAME repository.check
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check-repository.py
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   add_test(NAME repository.layers
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check-layers.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  add_test(NAME repository.format
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check-format.py
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
 

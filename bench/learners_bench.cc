@@ -30,8 +30,8 @@ namespace {
 // size: indices are drawn from [0, 10^4) and then spread by n / 10^4, so the
 // traces hold the same number of entries at 10^4 and at 10^7 features and
 // only the memory footprint differs.
-std::vector<SparseVector> RandomPool(std::size_t pool, std::size_t n_features,
-                                     std::size_t active, std::uint64_t seed) {
+std::vector<SparseVector> RandomPool(std::size_t pool, std::size_t n_features, std::size_t active,
+                                     std::uint64_t seed) {
   constexpr std::size_t kBase = 10000;
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<FeatureIndex> pick(0, static_cast<FeatureIndex>(kBase - 1));
@@ -51,8 +51,8 @@ std::vector<SparseVector> RandomPool(std::size_t pool, std::size_t n_features,
 }
 
 std::unique_ptr<PredictionLearner<double>> MakeLearner(const std::string& algorithm,
-                                                      std::size_t n_features, std::size_t active,
-                                                      std::string* error) {
+                                                       std::size_t n_features, std::size_t active,
+                                                       std::string* error) {
   LearnerSpec spec;
   spec.algorithm = algorithm;
   spec.params.alpha = 0.1 / static_cast<double>(active);
@@ -76,8 +76,14 @@ inline void Step(PredictionLearner<double>& learner, const std::vector<SparseVec
   const SparseVector& x = xs[t % pool];
   const SparseVector& xp = xs[(t + 1) % pool];
   const double rho = (t % 3 == 0) ? 0.5 : 1.5;
-  Transition tr{.x_t = x, .x_tp1 = xp, .gamma_t = t == 0 ? 0.0 : 0.9, .gamma_tp1 = 0.9,
-                .lambda = lambda, .rho_t = rho, .pi_t = 0.5 * rho, .mu_t = 0.5};
+  Transition tr{.x_t = x,
+                .x_tp1 = xp,
+                .gamma_t = t == 0 ? 0.0 : 0.9,
+                .gamma_tp1 = 0.9,
+                .lambda = lambda,
+                .rho_t = rho,
+                .pi_t = 0.5 * rho,
+                .mu_t = 0.5};
   learner.update(tr, 1.0);
 }
 
@@ -103,10 +109,10 @@ int RegisterAll() {
   for (const LearnerInfo& info : learners()) {
     if (info.control) continue;
     for (double lambda : {0.0, 0.9}) {
-      const std::string name = "Prediction/" + std::string(info.name) +
-                               (lambda == 0.0 ? "/lambda0" : "/lambda0.9");
-      auto* b = benchmark::RegisterBenchmark(name.c_str(), BM_Update, std::string(info.name),
-                                             lambda);
+      const std::string name =
+          "Prediction/" + std::string(info.name) + (lambda == 0.0 ? "/lambda0" : "/lambda0.9");
+      auto* b =
+          benchmark::RegisterBenchmark(name.c_str(), BM_Update, std::string(info.name), lambda);
       for (long n : {10000L, 10000000L})
         for (long active : {8L, 128L, 1024L}) b->Args({n, active});
       b->ArgNames({"features", "active"});

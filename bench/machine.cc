@@ -99,7 +99,8 @@ Bandwidth measure_bandwidth(std::size_t bytes, int repetitions) {
         const std::size_t slice = bytes / threads;
         for (std::size_t k = 0; k < threads; ++k) {
           const std::size_t begin = k * slice, n = k + 1 == threads ? bytes - begin : slice;
-          pool.emplace_back([&, begin, n] { std::memcpy(dst.get() + begin, src.get() + begin, n); });
+          pool.emplace_back(
+              [&, begin, n] { std::memcpy(dst.get() + begin, src.get() + begin, n); });
         }
         for (std::thread& t : pool) t.join();
       }

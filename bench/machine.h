@@ -33,9 +33,9 @@ struct Resident {
 struct Bandwidth {
   std::size_t bytes = 0;
   int repetitions = 0;
-  std::size_t threads = 1;     // of the second figure
-  double one_thread = 0.0;     // bytes/s
-  double all_threads = 0.0;    // bytes/s
+  std::size_t threads = 1;   // of the second figure
+  double one_thread = 0.0;   // bytes/s
+  double all_threads = 0.0;  // bytes/s
   double bound() const { return std::max(one_thread, all_threads); }
 };
 

@@ -155,7 +155,6 @@ Result<Throughput> run_per_demon(const HordeSpec& spec, std::uint64_t seed, std:
   return r;
 }
 
-
 Result<ConstantCost> run_constant_cost(const HordeSpec& spec, std::size_t threads,
                                        std::uint64_t seed, std::size_t early_first,
                                        std::size_t late_first, std::size_t length) {

@@ -20,8 +20,8 @@ namespace horde::bench {
 struct Workload {
   std::string name;
   std::function<HordeSpec(std::size_t divisor)> build;  // demons / divisor
-  std::size_t warmup = 0;  // steps before anything is timed
-  std::size_t steps = 0;   // timed steps of the engine
+  std::size_t warmup = 0;                               // steps before anything is timed
+  std::size_t steps = 0;                                // timed steps of the engine
 };
 
 // What a spec is, in the counts its goals are stated for.
@@ -38,17 +38,17 @@ struct Shape {
 // What one design did over its timed steps.
 struct Throughput {
   bool measured = false;
-  std::string skipped;     // why not, when !measured
+  std::string skipped;          // why not, when !measured
   double create_s = kBenchNaN;  // building it: allocation and zeroing included
   std::size_t steps = 0;
-  double step_s = kBenchNaN;    // mean wall time per step (the stream excluded)
+  double step_s = kBenchNaN;  // mean wall time per step (the stream excluded)
   double steps_per_s() const { return 1.0 / step_s; }
-  double cpu_step_s = kBenchNaN;  // process CPU per step over the timed steps (stream included)
+  double cpu_step_s = kBenchNaN;      // process CPU per step over the timed steps (stream included)
   double bytes_per_step = kBenchNaN;  // engine only: mean bytes_touched_per_step()
   double memory_bytes = kBenchNaN;    // what the design says it holds
-  std::size_t units = 0;         // engine only
-  Resident rss;                  // after the timed steps
-  std::vector<double> values;    // every demon's value after `snapshot` steps
+  std::size_t units = 0;              // engine only
+  Resident rss;                       // after the timed steps
+  std::vector<double> values;         // every demon's value after `snapshot` steps
 };
 
 // The constant-cost check: per-step time over two windows of one run.
@@ -59,7 +59,7 @@ struct Window {
   double median_s = kBenchNaN;
   double cpu_s = kBenchNaN;  // process CPU per step, the stream included
   double bytes = kBenchNaN;  // mean Horde::bytes_touched_per_step(): the work, machine aside
-  Resident rss;         // at the window's last step
+  Resident rss;              // at the window's last step
 };
 
 struct ConstantCost {

@@ -1,13 +1,13 @@
 #include "bench/workloads.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <numbers>
 #include <string>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "horde/learners/registry.h"
 
@@ -141,8 +141,8 @@ HordeSpec scaling_spec(const ScalingOptions& o) {
     p[j % o.actions] = 1.0;
     spec.policies.push_back(fixed_policy(fmt::format("p{}", j), std::move(p)));
   }
-  spec.policies.push_back(
-      fixed_policy("behaviour", std::vector<double>(o.actions, 1.0 / static_cast<double>(o.actions))));
+  spec.policies.push_back(fixed_policy(
+      "behaviour", std::vector<double>(o.actions, 1.0 / static_cast<double>(o.actions))));
   spec.behaviour = o.policies;
 
   LearnerSpec gtd;
@@ -223,9 +223,9 @@ void SyntheticStream::step(std::size_t action) {
   assert(action < n_actions_);
   // The action sets the turning speed, 0.05 to 0.15 radians per step; the
   // robot's inertia smooths it.
-  const double target =
-      n_actions_ == 1 ? 0.1
-                      : 0.05 + 0.1 * static_cast<double>(action) / static_cast<double>(n_actions_ - 1);
+  const double target = n_actions_ == 1 ? 0.1
+                                        : 0.05 + 0.1 * static_cast<double>(action) /
+                                                     static_cast<double>(n_actions_ - 1);
   speed_ = 0.8 * speed_ + 0.2 * target;
   heading_ = std::fmod(heading_ + speed_, 2.0 * std::numbers::pi);
   for (std::size_t i = 0; i < sensors_.size(); ++i) {

@@ -54,7 +54,7 @@ struct NextingOptions {
   std::size_t cumulants = 1000;
   std::vector<double> gammas = {0.0, 0.8, 0.9, 0.95, 0.975, 0.9875};
   double lambda = 0.9;
-  double alpha = 0.1;  // TD's step size is alpha / 457 (the active features)
+  double alpha = 0.1;           // TD's step size is alpha / 457 (the active features)
   bool online_returns = false;  // the benchmark measures learning alone
 };
 
@@ -75,8 +75,8 @@ struct ScalingOptions {
   // same lambda and learner, so the engine gives each policy one trace.
   std::vector<double> gammas = {0.8, 0.9, 0.95};
   double lambda = 0.9;
-  double alpha = 0.1;   // GTD's alpha is alpha / active
-  double eta = 0.1;     // alpha_h = eta * alpha / active
+  double alpha = 0.1;  // GTD's alpha is alpha / active
+  double eta = 0.1;    // alpha_h = eta * alpha / active
   bool online_returns = false;
 };
 
@@ -115,8 +115,8 @@ class SyntheticStream {
 
   std::uint64_t rng_;
   std::size_t n_actions_;
-  double heading_ = 0.0;  // radians
-  double speed_ = 0.0;    // of the heading, radians per step
+  double heading_ = 0.0;           // radians
+  double speed_ = 0.0;             // of the heading, radians per step
   std::vector<double> frequency_;  // (n_sensors): cycles per turn
   std::vector<double> phase_;      // (n_sensors)
   std::vector<double> noise_;      // (n_sensors): AR(1) noise, in [-1, 1]

@@ -1,11 +1,11 @@
 #include "cli/baird.h"
 
+#include <fmt/format.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <string>
-
-#include <fmt/format.h>
 
 #include "horde/experiments/baird.h"
 

@@ -1,5 +1,7 @@
 #include "cli/bench.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,17 +13,15 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <utility>
 #include <vector>
 
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
-
-#include "bench/measurements.h"
 #include "bench/machine.h"
+#include "bench/measurements.h"
 #include "bench/workloads.h"
 
 namespace horde::cli {
@@ -29,19 +29,19 @@ namespace {
 
 using bench::Bandwidth;
 using bench::ConstantCost;
-using bench::Resident;
-using bench::Shape;
-using bench::Throughput;
-using bench::Window;
-using bench::Workload;
 using bench::cpu_model;
 using bench::measure_bandwidth;
 using bench::reset_peak_resident;
+using bench::Resident;
 using bench::resident;
 using bench::run_constant_cost;
 using bench::run_engine;
 using bench::run_per_demon;
+using bench::Shape;
 using bench::shape_of;
+using bench::Throughput;
+using bench::Window;
+using bench::Workload;
 using bench::workloads;
 
 constexpr std::string_view kCommand = "bench";
@@ -74,13 +74,11 @@ struct BenchFlags {
   std::string json;
 };
 
-
 nlohmann::ordered_json to_json(const Resident& r) {
   return {{"peak_ru_maxrss_mib", r.peak_mib},
           {"vmrss_mib", r.current_mib},
           {"heap_allocated_mib", r.heap_mib}};
 }
-
 
 nlohmann::ordered_json to_json(const Throughput& t) {
   nlohmann::ordered_json j;
@@ -101,7 +99,6 @@ nlohmann::ordered_json to_json(const Throughput& t) {
   return j;
 }
 
-
 nlohmann::ordered_json to_json(const Window& w) {
   return {{"steps", fmt::format("{}-{}", w.first, w.first + w.length)},
           {"mean_ms_per_step", 1e3 * w.mean_s},
@@ -110,7 +107,6 @@ nlohmann::ordered_json to_json(const Window& w) {
           {"bytes_touched_per_step", w.bytes},
           {"resident", to_json(w.rss)}};
 }
-
 
 // ---- output ------------------------------------------------------------------
 
@@ -163,10 +159,9 @@ int run_bench(const BenchFlags& f) {
         fmt::format("--threads = {} is out of range: expected an integer in [1, 1024]", f.threads));
   const bool steps_given = f.steps_opt != nullptr && f.steps_opt->count() > 0;
   if (steps_given && (f.steps < 1 || f.steps > 100'000'000))
-    return usage(fmt::format(
-        "--steps = {} is out of range: expected an integer in [1, 100000000]", f.steps));
-  if (f.quick && f.full_length)
-    return usage("--quick and --full-length cannot be combined");
+    return usage(fmt::format("--steps = {} is out of range: expected an integer in [1, 100000000]",
+                             f.steps));
+  if (f.quick && f.full_length) return usage("--quick and --full-length cannot be combined");
   const std::size_t min_late = f.quick ? 200 : 2000;
   if (f.constant_steps >= 0 && f.constant_steps != 0 &&
       (f.constant_steps < static_cast<std::int64_t>(min_late) || f.constant_steps > 1'000'000'000))
@@ -197,11 +192,10 @@ int run_bench(const BenchFlags& f) {
   const std::size_t constant_divisor = f.full_length ? 1 : 50;
   const std::size_t early_first = f.quick ? 100 : 1000;
   const std::size_t window = f.quick ? 100 : 1000;
-  const std::size_t late_first =
-      f.constant_steps >= 0 ? static_cast<std::size_t>(f.constant_steps)
-      : f.quick             ? 500
-      : f.full_length       ? 1'000'000
-                            : kDefaultLateStep;
+  const std::size_t late_first = f.constant_steps >= 0 ? static_cast<std::size_t>(f.constant_steps)
+                                 : f.quick             ? 500
+                                 : f.full_length       ? 1'000'000
+                                                       : kDefaultLateStep;
   const bool constant_check = late_first > 0;
   const std::size_t bandwidth_bytes = f.quick ? (std::size_t{64} << 20) : (std::size_t{512} << 20);
   const int bandwidth_reps = f.quick ? 3 : 5;
@@ -261,8 +255,8 @@ int run_bench(const BenchFlags& f) {
       r.engine.skipped = fmt::format("needs about {:.1f} GiB, {:.1f} GiB available",
                                      engine_need / (kMiB * 1024), available / (kMiB * 1024));
     } else {
-      note(fmt::format("{}: engine, {} demons, {} + {} steps", r.name, spec.demons.size(),
-                       r.warmup, steps));
+      note(fmt::format("{}: engine, {} demons, {} + {} steps", r.name, spec.demons.size(), r.warmup,
+                       steps));
       Result<Throughput> e =
           run_engine(spec, threads, f.seed, r.warmup, steps, r.warmup + per_demon_steps);
       if (!e.ok()) return internal(e.status());
@@ -270,9 +264,9 @@ int run_bench(const BenchFlags& f) {
     }
     const double available_now = bench::available_memory();
     if (!(per_demon_need < available_now)) {
-      r.per_demon.skipped = fmt::format("needs about {:.1f} GiB, {:.1f} GiB available",
-                                        per_demon_need / (kMiB * 1024),
-                                        available_now / (kMiB * 1024));
+      r.per_demon.skipped =
+          fmt::format("needs about {:.1f} GiB, {:.1f} GiB available",
+                      per_demon_need / (kMiB * 1024), available_now / (kMiB * 1024));
     } else {
       note(fmt::format("{}: one learner object per demon, {} + {} steps", r.name, r.warmup,
                        per_demon_steps));
@@ -314,8 +308,7 @@ int run_bench(const BenchFlags& f) {
         s.learners,
         s.on_policy ? std::string("on-policy") : fmt::format("{} target policies", s.policies),
         grouped(s.features), s.max_active);
-    std::cout << fmt::format("{:<34}{:>18}{:>22}\n", "", "engine",
-                             "one object per demon");
+    std::cout << fmt::format("{:<34}{:>18}{:>22}\n", "", "engine", "one object per demon");
     auto cell = [](const Throughput& t, const std::string& v) {
       return t.measured ? v : std::string("-");
     };
@@ -333,8 +326,7 @@ int run_bench(const BenchFlags& f) {
         cell(p, fmt::format("{:.1f} MiB", p.memory_bytes / kMiB)));
     row("resident after (VmRSS)", cell(e, fmt::format("{:.1f} MiB", e.rss.current_mib)),
         cell(p, fmt::format("{:.1f} MiB", p.rss.current_mib)));
-    row("warm-up, then timed steps",
-        cell(e, fmt::format("{} + {}", r.warmup, e.steps)),
+    row("warm-up, then timed steps", cell(e, fmt::format("{} + {}", r.warmup, e.steps)),
         cell(p, fmt::format("{} + {}", r.warmup, p.steps)));
     row("time per step", cell(e, fmt::format("{:.3f} ms", 1e3 * e.step_s)),
         cell(p, fmt::format("{:.3f} ms", 1e3 * p.step_s)));
@@ -365,11 +357,11 @@ int run_bench(const BenchFlags& f) {
     const double fraction = e.bytes_per_step / e.step_s / bw.bound();
     Goal g2{.what = "fraction of memory bandwidth" + scaled,
             .workload = r.name,
-            .measured = e.measured
-                            ? fmt::format("{:.2f}{}", fraction,
-                                          cpu_note(e.bytes_per_step / e.cpu_step_s / bw.bound(),
-                                                   "{:.2f}"))
-                            : "-",
+            .measured =
+                e.measured
+                    ? fmt::format("{:.2f}{}", fraction,
+                                  cpu_note(e.bytes_per_step / e.cpu_step_s / bw.bound(), "{:.2f}"))
+                    : "-",
             .goal = fmt::format(">= {:.1f}", kGoalBandwidthFraction),
             .measurable = e.measured,
             .met = e.measured && fraction >= kGoalBandwidthFraction};
@@ -391,14 +383,14 @@ int run_bench(const BenchFlags& f) {
       const ConstantCost& c = r.constant;
       std::cout << fmt::format(
           "  constant cost{}: {} demons ({}), {} units, one run of {} steps in {:.0f} s\n",
-          c.divisor > 1 ? fmt::format(" (SCALED DOWN: demons / {}; --full-length for full size)",
-                                      c.divisor)
-                        : " (full size)",
+          c.divisor > 1
+              ? fmt::format(" (SCALED DOWN: demons / {}; --full-length for full size)", c.divisor)
+              : " (full size)",
           grouped(c.demons), r.constant_shape.learners, c.units,
           grouped(c.late.first + c.late.length), c.run_s);
       std::cout << fmt::format("  {:<24}{:>12}{:>12}{:>12}{:>12}{:>14}{:>14}{:>14}\n",
-                               "steps (per step:)", "mean", "median", "CPU", "bytes",
-                               "ru_maxrss", "VmRSS", "allocated");
+                               "steps (per step:)", "mean", "median", "CPU", "bytes", "ru_maxrss",
+                               "VmRSS", "allocated");
       for (const Window* win : {&c.early, &c.late})
         std::cout << fmt::format(
             "  {:<24}{:>9.3f} ms{:>9.3f} ms{:>9.3f} ms{:>9.2f} MB{:>10.1f} MiB{:>10.1f} "
@@ -430,15 +422,14 @@ int run_bench(const BenchFlags& f) {
       const double cpu_ratio = c.late.cpu_s / c.early.cpu_s;
       const double median_ratio = c.late.median_s / c.early.median_s;
       const double judged = threads == 1 ? cpu_ratio : median_ratio;
-      const std::string scaled_note =
-          c.divisor > 1 ? fmt::format(" (demons / {})", c.divisor) : "";
+      const std::string scaled_note = c.divisor > 1 ? fmt::format(" (demons / {})", c.divisor) : "";
       goals.push_back(Goal{
           .what = fmt::format("time per step, steps {}-{} / {}-{}{}", grouped(c.late.first),
                               grouped(c.late.first + c.late.length), grouped(c.early.first),
                               grouped(c.early.first + c.early.length), scaled_note),
           .workload = r.name,
-          .measured = fmt::format("{:.3f} [mean {:.3f}, median {:.3f}]", judged, wall_ratio,
-                                  median_ratio),
+          .measured =
+              fmt::format("{:.3f} [mean {:.3f}, median {:.3f}]", judged, wall_ratio, median_ratio),
           .goal = fmt::format("1 +- {:.2f}", kGoalConstantCost),
           .met = std::fabs(judged - 1.0) <= kGoalConstantCost,
           .basis = threads == 1 ? "cpu" : "median wall"});
@@ -466,20 +457,19 @@ int run_bench(const BenchFlags& f) {
                            .basis = "bytes"});
       // The memory allocated must not grow (the
       // resident set may, as preallocated storage is first touched).
-      goals.push_back(Goal{
-          .what = "allocated memory, same two steps (peak RSS in table)",
-          .workload = r.name,
-          .measured = fmt::format("{:.1f} -> {:.1f} MiB", c.early.rss.heap_mib,
-                                  c.late.rss.heap_mib),
-          .goal = "no growth",
-          .met = c.late.rss.heap_mib <= c.early.rss.heap_mib,
-          .basis = "malloc"});
+      goals.push_back(Goal{.what = "allocated memory, same two steps (peak RSS in table)",
+                           .workload = r.name,
+                           .measured = fmt::format("{:.1f} -> {:.1f} MiB", c.early.rss.heap_mib,
+                                                   c.late.rss.heap_mib),
+                           .goal = "no growth",
+                           .met = c.late.rss.heap_mib <= c.early.rss.heap_mib,
+                           .basis = "malloc"});
     }
   }
 
   std::cout << "\n== goals ==\n";
-  std::cout << fmt::format("  {:<72}{:<10}{:>34}{:>12}  {:<13}{}\n", "goal", "workload",
-                           "measured", "goal", "judged on", "result");
+  std::cout << fmt::format("  {:<72}{:<10}{:>34}{:>12}  {:<13}{}\n", "goal", "workload", "measured",
+                           "goal", "judged on", "result");
   for (const Goal& g : goals)
     std::cout << fmt::format("  {:<72}{:<10}{:>34}{:>12}  {:<13}{}\n", g.what, g.workload,
                              g.measured, g.goal, g.basis, verdict(g));
@@ -520,31 +510,32 @@ int run_bench(const BenchFlags& f) {
         w["max_value_difference"] = r.max_value_diff;
         w["max_abs_value"] = r.max_abs_value;
       }
-      if (r.engine.measured) w["bandwidth_fraction"] = r.engine.bytes_per_step / r.engine.step_s / bw.bound();
+      if (r.engine.measured)
+        w["bandwidth_fraction"] = r.engine.bytes_per_step / r.engine.step_s / bw.bound();
       if (r.has_constant) {
         const ConstantCost& c = r.constant;
-        w["constant_cost"] = {{"demons", c.demons},
-                              {"demon_divisor", c.divisor},
-                              {"units", c.units},
-                              {"peak_reset", c.peak_reset},
-                              {"run_s", c.run_s},
-                              {"early", to_json(c.early)},
-                              {"late", to_json(c.late)},
-                              {"ratio_mean_wall", c.ratio()},
-                              {"ratio_median_wall", c.late.median_s / c.early.median_s},
-                              {"ratio_cpu", c.late.cpu_s / c.early.cpu_s},
-                              {"interleaved",
-                               {{"old_steps", fmt::format("{}-{}", c.late.first + c.late.length,
-                                                          c.late.first + 2 * c.late.length)},
-                                {"fresh_steps", fmt::format("{}-{}", c.early.first,
-                                                            c.early.first + c.early.length)},
-                                {"blocks", c.blocks},
-                                {"block_steps", c.block},
-                                {"old_cpu_ms_per_step", 1e3 * c.old_cpu_s},
-                                {"fresh_cpu_ms_per_step", 1e3 * c.fresh_cpu_s},
-                                {"old_wall_ms_per_step", 1e3 * c.old_wall_s},
-                                {"fresh_wall_ms_per_step", 1e3 * c.fresh_wall_s},
-                                {"ratio_cpu", c.interleaved_ratio()}}}};
+        w["constant_cost"] = {
+            {"demons", c.demons},
+            {"demon_divisor", c.divisor},
+            {"units", c.units},
+            {"peak_reset", c.peak_reset},
+            {"run_s", c.run_s},
+            {"early", to_json(c.early)},
+            {"late", to_json(c.late)},
+            {"ratio_mean_wall", c.ratio()},
+            {"ratio_median_wall", c.late.median_s / c.early.median_s},
+            {"ratio_cpu", c.late.cpu_s / c.early.cpu_s},
+            {"interleaved",
+             {{"old_steps", fmt::format("{}-{}", c.late.first + c.late.length,
+                                        c.late.first + 2 * c.late.length)},
+              {"fresh_steps", fmt::format("{}-{}", c.early.first, c.early.first + c.early.length)},
+              {"blocks", c.blocks},
+              {"block_steps", c.block},
+              {"old_cpu_ms_per_step", 1e3 * c.old_cpu_s},
+              {"fresh_cpu_ms_per_step", 1e3 * c.fresh_cpu_s},
+              {"old_wall_ms_per_step", 1e3 * c.old_wall_s},
+              {"fresh_wall_ms_per_step", 1e3 * c.fresh_wall_s},
+              {"ratio_cpu", c.interleaved_ratio()}}}};
       }
       j["workloads"][r.name] = w;
     }
@@ -580,9 +571,10 @@ Subcommand add_bench_command(CLI::App& app) {
       "bench", "Measure the benchmark hordes (nexting, scaling) against the project's goals");
   cmd->add_option("--workload", f.workload, "which workload: nexting, scaling or all (default)")
       ->check(CLI::IsMember({"nexting", "scaling", "all"}));
-  f.steps_opt = cmd->add_option("--steps", f.steps,
-                  "timed engine steps per workload (default 100; --quick 20); the per-demon "
-                  "objects run a fifth of them (at least 2)");
+  f.steps_opt =
+      cmd->add_option("--steps", f.steps,
+                      "timed engine steps per workload (default 100; --quick 20); the per-demon "
+                      "objects run a fifth of them (at least 2)");
   cmd->add_option("--threads", f.threads, "engine threads (default 1)");
   cmd->add_option("--seed", f.seed, "seed of the synthetic sensorimotor stream (default 1)");
   cmd->add_flag("--quick", f.quick,

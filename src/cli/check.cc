@@ -38,11 +38,11 @@ int run_check(const std::string& path) {
   }
   const HordeSpec& s = spec.value();
   const Horde& h = *horde.value();
-  std::cout << fmt::format("{}: {} demons, {} signals ({} sensors), {} actions, {} policies, "
-                           "time step {} s, {} weights\n",
-                           path, s.demons.size(), s.signals.size(), h.sensors().size(),
-                           s.actions.size(), s.policies.size(), s.time_step,
-                           s.engine.double_precision ? "double" : "float");
+  std::cout << fmt::format(
+      "{}: {} demons, {} signals ({} sensors), {} actions, {} policies, "
+      "time step {} s, {} weights\n",
+      path, s.demons.size(), s.signals.size(), h.sensors().size(), s.actions.size(),
+      s.policies.size(), s.time_step, s.engine.double_precision ? "double" : "float");
   std::cout << "\nfeature sets\n";
   for (const FeatureSetSpec& f : s.feature_sets) {
     auto set = FeatureSet::create(f.config);
@@ -66,18 +66,19 @@ int run_check(const std::string& path) {
     for (std::size_t k = 0; k < i.demons.size() && k < 3; ++k)
       names += (k ? ", " : "") + s.demons[i.demons[k]].name;
     if (i.demons.size() > 3) names += fmt::format(", ... ({} more)", i.demons.size() - 3);
-    std::cout << fmt::format("  unit {:<4} stage {} {:<12} {:>5} demons x {:>9} features  "
-                             "weights {:>10}  trace {:>10}  returns {:>10}  [{}]\n",
-                             u, i.stage, i.learner, i.demons.size(), i.n_features,
-                             bytes(i.weight_bytes), bytes(i.trace_bytes), bytes(i.return_bytes),
-                             names);
+    std::cout << fmt::format(
+        "  unit {:<4} stage {} {:<12} {:>5} demons x {:>9} features  "
+        "weights {:>10}  trace {:>10}  returns {:>10}  [{}]\n",
+        u, i.stage, i.learner, i.demons.size(), i.n_features, bytes(i.weight_bytes),
+        bytes(i.trace_bytes), bytes(i.return_bytes), names);
     w += i.weight_bytes;
     t += i.trace_bytes;
     r += i.return_bytes;
   }
-  std::cout << fmt::format("\nmemory: weights {}, traces {} (at their bound), online returns {}; "
-                           "total {}\n",
-                           bytes(w), bytes(t), bytes(r), bytes(w + t + r));
+  std::cout << fmt::format(
+      "\nmemory: weights {}, traces {} (at their bound), online returns {}; "
+      "total {}\n",
+      bytes(w), bytes(t), bytes(r), bytes(w + t + r));
   return kExitOk;
 }
 
@@ -85,8 +86,9 @@ int run_check(const std::string& path) {
 
 Subcommand add_check_command(CLI::App& app) {
   auto path = std::make_shared<std::string>();
-  CLI::App* cmd = app.add_subcommand("check", "validate a horde file and show its demons, "
-                                              "units and memory");
+  CLI::App* cmd = app.add_subcommand("check",
+                                     "validate a horde file and show its demons, "
+                                     "units and memory");
   cmd->add_option("hordefile", *path, "the horde file (docs/horde-file.md)")->required();
   return {cmd, [path] { return run_check(*path); }};
 }

@@ -1,11 +1,11 @@
 #include "cli/common.h"
 
+#include <fmt/format.h>
+
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
-
-#include <fmt/format.h>
 
 namespace horde::cli {
 

@@ -13,14 +13,13 @@
 #ifndef HORDE_SRC_CLI_COMMON_H_
 #define HORDE_SRC_CLI_COMMON_H_
 
+#include <CLI/CLI.hpp>
 #include <fstream>
 #include <functional>
 #include <iosfwd>
 #include <memory>
 #include <string>
 #include <string_view>
-
-#include <CLI/CLI.hpp>
 
 #include "horde/util/status.h"
 

@@ -1,5 +1,7 @@
 #include "cli/experiment.h"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -7,8 +9,6 @@
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "horde/experiments/experiment.h"
 
@@ -61,8 +61,8 @@ int run_one(const ExperimentInfo& e, const ExperimentFlags& f, const std::string
     print_error(kCommand, fmt::format("{}: {}", e.name, r.status().message()));
     return exit_code_for(r.status());
   }
-  std::cout << fmt::format("{}{}: {:.1f} s; report: {}\n", e.name, f.quick ? " (quick)" : "",
-                           wall, (std::filesystem::path(dir) / "report.md").string());
+  std::cout << fmt::format("{}{}: {:.1f} s; report: {}\n", e.name, f.quick ? " (quick)" : "", wall,
+                           (std::filesystem::path(dir) / "report.md").string());
   for (const auto& [name, value] : r.value().numbers)
     std::cout << fmt::format("  {:<40} {:.6g}\n", name, value);
   return kExitOk;
@@ -92,8 +92,8 @@ int run_experiment(const ExperimentFlags& f) {
   }
   const ExperimentInfo* e = find_experiment(f.name);
   if (e == nullptr) {
-    print_error(kCommand, fmt::format("no experiment named \"{}\"; the experiments are: {}",
-                                      f.name, known_names()));
+    print_error(kCommand, fmt::format("no experiment named \"{}\"; the experiments are: {}", f.name,
+                                      known_names()));
     return kExitUsage;
   }
   const std::string dir =

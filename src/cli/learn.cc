@@ -1,5 +1,6 @@
 #include "cli/learn.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,16 +10,14 @@
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
-
-#include "horde/streams/transition_log.h"
 #include "horde/learners/registry.h"
+#include "horde/streams/transition_log.h"
 
 namespace horde::cli {
 namespace {
@@ -29,10 +28,14 @@ std::string flag_names(std::string message) {
   static const std::pair<const char*, const char*> kFlags[] = {
       {"parameters alpha_h", "parameters --alpha-h (alpha_h = eta * alpha)"},
       {"parameter alpha_h", "parameter --alpha-h (alpha_h = eta * alpha)"},
-      {"parameter alpha ", "parameter --alpha "},   {"parameter beta ", "parameter --beta "},
-      {"parameter zeta ", "parameter --zeta "},     {"parameter psi0 ", "parameter --psi0 "},
-      {"parameter psi_max", "parameter --psi-max"}, {"parameter rho_bar", "parameter --rho-bar"},
-      {"parameter c_bar", "parameter --c-bar"},     {"and tdrc_beta", "and --tdrc-beta"},
+      {"parameter alpha ", "parameter --alpha "},
+      {"parameter beta ", "parameter --beta "},
+      {"parameter zeta ", "parameter --zeta "},
+      {"parameter psi0 ", "parameter --psi0 "},
+      {"parameter psi_max", "parameter --psi-max"},
+      {"parameter rho_bar", "parameter --rho-bar"},
+      {"parameter c_bar", "parameter --c-bar"},
+      {"and tdrc_beta", "and --tdrc-beta"},
       {"parameter tdrc_beta", "parameter --tdrc-beta"},
   };
   for (const auto& [field, flag] : kFlags) {
@@ -288,7 +291,8 @@ int run_learn(const LearnFlags& f) {
     return fail(Status::InvalidArgument(fmt::format(
         "--trace-max-entries = {} is out of range: expected at least 1", f.trace_max_entries)));
   spec.trace.max_entries = static_cast<std::size_t>(f.trace_max_entries);
-  if (Status s = validate(spec); !s.ok()) return fail(Status::InvalidArgument(flag_names(s.message())));
+  if (Status s = validate(spec); !s.ok())
+    return fail(Status::InvalidArgument(flag_names(s.message())));
 
   std::vector<double> w0;
   if (f.w0_opt->count() > 0)
@@ -340,7 +344,8 @@ int run_learn(const LearnFlags& f) {
     if (gamma_t == 0.0) learner.reset_traces();
     // The true online learners carry w_{t-1}.x_t from the previous line, so
     // inside an episode each line must start where the previous one ended.
-    if (needs_chain && gamma_t != 0.0 && !same_features(log.view(s.x), log.view(log.step(t - 1).xp)))
+    if (needs_chain && gamma_t != 0.0 &&
+        !same_features(log.view(s.x), log.view(log.step(t - 1).xp)))
       return fail(Status::InvalidArgument(fmt::format(
           "{}:{}: field \"x\": differs from the previous line's \"xp\"; {} needs a chained log "
           "(each line's x is the previous line's xp until gamma = 0 ends the episode)",

@@ -1,13 +1,12 @@
 // The `horde` command: a thin dispatcher over the subcommands, one per file
 // in src/cli/ (docs/cli.md). Each registers its flags on the app and returns
 // what to run; errors become exit codes here and nowhere else.
+#include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
 #include <new>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "cli/baird.h"
 #include "cli/bench.h"
@@ -25,14 +24,10 @@ int main(int argc, char** argv) {
     CLI::App app{"horde: off-policy learners for general value functions", "horde"};
     app.require_subcommand(1);
     const std::vector<Subcommand> commands = {
-        horde::cli::add_learn_command(app),
-        horde::cli::add_baird_command(app),
-        horde::cli::add_bench_command(app),
-        horde::cli::add_check_command(app),
-        horde::cli::add_run_command(app),
-        horde::cli::add_robots_command(app),
-        horde::cli::add_experiment_command(app),
-        horde::cli::add_sweep_command(app),
+        horde::cli::add_learn_command(app),      horde::cli::add_baird_command(app),
+        horde::cli::add_bench_command(app),      horde::cli::add_check_command(app),
+        horde::cli::add_run_command(app),        horde::cli::add_robots_command(app),
+        horde::cli::add_experiment_command(app), horde::cli::add_sweep_command(app),
     };
     try {
       app.parse(argc, argv);

@@ -5,10 +5,9 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "horde/robots/robot.h"
 
@@ -28,8 +27,11 @@ nlohmann::json to_json(const RobotInfo& info) {
   j["name"] = info.name;
   j["description"] = info.description;
   for (const SensorInfo& s : info.sensors)
-    j["sensors"].push_back({{"name", s.name}, {"unit", s.unit}, {"min", s.min},
-                            {"max", s.max}, {"noise", s.noise},
+    j["sensors"].push_back({{"name", s.name},
+                            {"unit", s.unit},
+                            {"min", s.min},
+                            {"max", s.max},
+                            {"noise", s.noise},
                             {"description", s.description}});
   for (const ActionSet& a : info.action_sets)
     j["action_sets"].push_back(
@@ -37,7 +39,9 @@ nlohmann::json to_json(const RobotInfo& info) {
   j["time_steps"] = info.time_steps;
   j["settings"] = nlohmann::json::array();
   for (const RobotSetting& s : info.settings)
-    j["settings"].push_back({{"name", s.name}, {"values", s.values}, {"initial", s.initial},
+    j["settings"].push_back({{"name", s.name},
+                             {"values", s.values},
+                             {"initial", s.initial},
                              {"description", s.description}});
   return j;
 }
@@ -99,8 +103,8 @@ int run(const RobotsFlags& f) {
       }
       std::string sets;
       for (const ActionSet& a : info.action_sets) sets += (sets.empty() ? "" : ", ") + a.name;
-      std::cout << fmt::format("{:<11} {} sensors, action sets: {}. {}\n", n,
-                               info.sensors.size(), sets, info.description);
+      std::cout << fmt::format("{:<11} {} sensors, action sets: {}. {}\n", n, info.sensors.size(),
+                               sets, info.description);
     }
     if (f.json) std::cout << all.dump(2) << "\n";
     return kExitOk;
@@ -124,8 +128,10 @@ int run(const RobotsFlags& f) {
     }
     return kExitOk;
   }
-  if (f.json) std::cout << to_json(robot.info()).dump(2) << "\n";
-  else print_robot(robot.info());
+  if (f.json)
+    std::cout << to_json(robot.info()).dump(2) << "\n";
+  else
+    print_robot(robot.info());
   return kExitOk;
 }
 
@@ -133,7 +139,8 @@ int run(const RobotsFlags& f) {
 
 Subcommand add_robots_command(CLI::App& app) {
   auto f = std::make_shared<RobotsFlags>();
-  CLI::App* cmd = app.add_subcommand("robots", "list the simulated robots, their sensors and actions");
+  CLI::App* cmd =
+      app.add_subcommand("robots", "list the simulated robots, their sensors and actions");
   cmd->add_option("name", f->name, "a robot: its sensors, action sets, time steps and settings");
   cmd->add_flag("--json", f->json, "print JSON");
   cmd->add_option("--picture", f->picture, "render the robot in its arena to this PPM file");

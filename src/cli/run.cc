@@ -27,7 +27,7 @@ struct RunFlags {
   std::vector<std::string> settings, demons, plot;
   std::string out, returns, record, report, checkpoint, resume;
   std::size_t every = 0, threads = 1, steps = 0;  // steps 0: the whole log
-  double progress = 2.0;  // seconds between progress lines
+  double progress = 2.0;                          // seconds between progress lines
   bool quiet = false;
 };
 
@@ -57,9 +57,10 @@ int run(RunFlags f) {
     if (f.report.empty()) f.report = "horde-run";
     if (f.plot.empty()) f.plot = kDefaultPlots;
   } else if (n_sources == 0) {
-    return usage(fmt::format("{}: where does the experience come from? Give --robot NAME "
-                             "(`horde robots` lists them), --log LOG.csv or --live ADDRESS",
-                             f.hordefile));
+    return usage(
+        fmt::format("{}: where does the experience come from? Give --robot NAME "
+                    "(`horde robots` lists them), --log LOG.csv or --live ADDRESS",
+                    f.hordefile));
   }
   if (!f.robot.empty() && f.steps == 0)
     return usage("--robot needs --steps N (a simulator never ends by itself)");
@@ -86,9 +87,13 @@ int run(RunFlags f) {
     demons = report_demons(horde.spec(), demons, plotted, f.demons.empty() && !out_given);
   }
 
-  RunnerOptions options{.steps = f.steps, .seed = f.seed, .checkpoint_dir = f.checkpoint,
-                        .checkpoint_every = f.every, .resume_dir = f.resume,
-                        .replay = !f.log.empty(), .record = f.record};
+  RunnerOptions options{.steps = f.steps,
+                        .seed = f.seed,
+                        .checkpoint_dir = f.checkpoint,
+                        .checkpoint_every = f.every,
+                        .resume_dir = f.resume,
+                        .replay = !f.log.empty(),
+                        .record = f.record};
   if (!f.quiet)
     options.warn = [](const std::string& m) { std::cerr << "horde run: " << m << "\n"; };
   auto runner_made = Runner::create(horde, std::move(options));
@@ -96,8 +101,13 @@ int run(RunFlags f) {
   Runner& runner = *runner_made.value();
   auto settings = parse_settings(f.settings);
   if (!settings.ok()) return usage("--set " + settings.status().message());
-  const SourceOptions src{.robot = f.robot, .log = f.log, .live = f.live, .seed = f.seed,
-                          .noise = f.noise, .settings = settings.value(), .steps = f.steps};
+  const SourceOptions src{.robot = f.robot,
+                          .log = f.log,
+                          .live = f.live,
+                          .seed = f.seed,
+                          .noise = f.noise,
+                          .settings = settings.value(),
+                          .steps = f.steps};
   auto source = open_source(src, horde.spec(), runner.resumed_at());
   if (!source.ok()) return fail(source.status());
   Stream& stream = *source.value();
@@ -124,21 +134,25 @@ int run(RunFlags f) {
   if (!f.live.empty() && s.ended_by_stream && !f.quiet)
     std::cerr << fmt::format("horde run: the robot ended the session after {} steps{}\n",
                              s.learned_rows,
-                             f.checkpoint.empty() ? "" : "; the state is saved: resume with "
-                                                         "--resume " + f.checkpoint);
+                             f.checkpoint.empty() ? ""
+                                                  : "; the state is saved: resume with "
+                                                    "--resume " +
+                                                        f.checkpoint);
   // With --live stdio, stdout is the robot's channel: the summary goes to stderr.
   std::ostream& out = f.live == "stdio" ? std::cerr : std::cout;
   out << summary_text(horde, stream.info(), s,
                       {.threads = f.threads, .live = !f.live.empty(), .demons = demons});
   if (!f.report.empty()) {
     const std::uint64_t seed = f.log.empty() && f.live.empty() ? f.seed : stream.info().seed;
-    auto r = write_report(
-        {.dir = f.report,
-         .title = fmt::format("horde run: {} demons on {}, {} steps", horde.n_demons(),
-                              stream.info().source, s.counters.observations),
-         .returns_csv = f.returns, .last_step = returns.last_step(), .plotted = plotted,
-         .run_json = run_json(horde, stream.info(), s, seed, f.threads)},
-        horde, collector.groups());
+    auto r =
+        write_report({.dir = f.report,
+                      .title = fmt::format("horde run: {} demons on {}, {} steps", horde.n_demons(),
+                                           stream.info().source, s.counters.observations),
+                      .returns_csv = f.returns,
+                      .last_step = returns.last_step(),
+                      .plotted = plotted,
+                      .run_json = run_json(horde, stream.info(), s, seed, f.threads)},
+                     horde, collector.groups());
     if (!r.ok()) return fail(r.status());
     if (!r.value().empty()) std::cerr << "horde run: " << r.value() << "\n";
     out << "report: " << in_dir(f.report, "report.md") << "\n";
@@ -157,8 +171,9 @@ Subcommand add_run_command(CLI::App& app) {
       "arguments: the default horde on the simulated Critterbot, with a report)");
   cmd->add_option("hordefile", f->hordefile,
                   "the horde file (docs/horde-file.md); default: the built-in Critterbot horde");
-  auto* log = cmd->add_option("--log", f->log, "replay a sensorimotor log, CSV "
-                                                "(docs/sensorimotor-log.md)");
+  auto* log = cmd->add_option("--log", f->log,
+                              "replay a sensorimotor log, CSV "
+                              "(docs/sensorimotor-log.md)");
   auto* robot = cmd->add_option("--robot", f->robot, "run on a simulated robot (`horde robots`)");
   auto* live = cmd->add_option("--live", f->live, "a live robot: tcp://HOST:PORT or stdio");
   log->excludes(robot)->excludes(live);
@@ -179,8 +194,9 @@ Subcommand add_run_command(CLI::App& app) {
                   "write DIR/report.md with plots of the demons' errors (default: horde-run/)");
   cmd->add_option("--plot", f->plot, "with --report: the demons whose predictions are plotted")
       ->delimiter(',');
-  cmd->add_option("--checkpoint", f->checkpoint,
-                  "save the learning state to DIR/horde.ckpt (at the end, and every --every steps)");
+  cmd->add_option(
+      "--checkpoint", f->checkpoint,
+      "save the learning state to DIR/horde.ckpt (at the end, and every --every steps)");
   cmd->add_option("--every", f->every, "with --checkpoint: save every N steps")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--resume", f->resume,

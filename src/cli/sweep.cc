@@ -170,9 +170,8 @@ Subcommand add_sweep_command(CLI::App& app) {
       "sweep",
       "run a parameter sweep (learners x settings x runs) in parallel, resumably, with its "
       "results table and plots (docs/sweeps.md)");
-  cmd->add_option(
-      "sweepfile", f->file,
-      "the sweep file (TOML), or the name of a shipped one, e.g. thesis-dynamixel");
+  cmd->add_option("sweepfile", f->file,
+                  "the sweep file (TOML), or the name of a shipped one, e.g. thesis-dynamixel");
   cmd->add_option("--out", f->out, "output directory (default: sweep-<task>); rerun to resume");
   cmd->add_option("--threads", f->threads, "worker threads (default: every core)")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1024}));

@@ -12,14 +12,14 @@
 #include <tuple>
 #include <unordered_map>
 
-#include "horde/questions/compiled_expression.h"
+#include "engine/stage_pool.h"
+#include "engine/units.h"
 #include "horde/features/action_features.h"
 #include "horde/features/feature_set.h"
 #include "horde/features/state_action_features.h"
+#include "horde/questions/compiled_expression.h"
 #include "horde/state/checkpoint.h"
 #include "horde/state/state_visitor.h"
-#include "engine/stage_pool.h"
-#include "engine/units.h"
 
 namespace horde {
 namespace {
@@ -109,14 +109,14 @@ struct Horde::Impl {
   std::size_t n_actions = 0;
   std::unique_ptr<SignalFrame> signals;  // the signals at S_t
   std::vector<FeatureSlot> features;
-  int cur = 0;  // which buffer of each slot holds S_t
+  int cur = 0;                // which buffer of each slot holds S_t
   std::vector<double> pi[2];  // (n_policies x n_actions), double-buffered like features
   std::vector<std::vector<CompiledExpression>> policy_weights;  // kFormula policies
-  std::vector<double> values, predictions;  // (n_demons)
+  std::vector<double> values, predictions;                      // (n_demons)
   std::vector<std::unique_ptr<Unit>> units;
-  std::vector<std::size_t> action_units;      // units of action-value demons
+  std::vector<std::size_t> action_units;                        // units of action-value demons
   std::vector<std::pair<std::size_t, std::size_t>> demon_unit;  // demon -> (unit, k)
-  std::vector<std::vector<std::vector<std::size_t>>> plans;  // [stage][thread] -> units
+  std::vector<std::vector<std::vector<std::size_t>>> plans;     // [stage][thread] -> units
   std::unique_ptr<StagePool> pool;
   StepFrame frame;
   HordeCounters counters;
@@ -239,8 +239,7 @@ Status Horde::Impl::build() {
     ub.demons = {d};
     ub.stage = stage[d];
     const FeatureSlot& slot = features[ds.feature_set];
-    ub.n_features = ds.values == DemonSpec::Values::kState ? slot.set.size()
-                                                           : slot.phi[0].size();
+    ub.n_features = ds.values == DemonSpec::Values::kState ? slot.set.size() : slot.phi[0].size();
     ub.signals = signals->values();
     ub.demon_values = values;
     ub.own_policies = policies_of_demon[d];
@@ -282,8 +281,8 @@ Status Horde::Impl::build() {
                      [&](std::size_t a, std::size_t b2) { return cost[a] > cost[b2]; });
     std::vector<double> load(threads, 0.0);
     for (std::size_t u : order) {
-      const std::size_t w = static_cast<std::size_t>(
-          std::min_element(load.begin(), load.end()) - load.begin());
+      const std::size_t w =
+          static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
       plans[s][w].push_back(u);
       load[w] += cost[u];
     }
@@ -415,13 +414,16 @@ void Horde::Impl::visit(StateVisitor& v, bool loading) {
           break;
         }
         const auto i = static_cast<FeatureIndex>(idx[j]);
-        if (val.empty()) x.push_back(i);
-        else x.push_back(i, val[j]);
+        if (val.empty())
+          x.push_back(i);
+        else
+          x.push_back(i, val[j]);
       }
       if (!ok && load_error.ok())
         load_error = Status::Corruption("section \"" + p +
                                         "x_indices\": the features of the current state do not "
-                                        "fit feature set \"" + spec.feature_sets[f].name + "\"");
+                                        "fit feature set \"" +
+                                        spec.feature_sets[f].name + "\"");
     }
   }
   for (std::size_t u = 0; u < units.size(); ++u) {
@@ -432,8 +434,7 @@ void Horde::Impl::visit(StateVisitor& v, bool loading) {
 
 Result<std::unique_ptr<Horde>> Horde::create(const HordeSpec& spec, const HordeOptions& options) {
   if (Status s = validate(spec); !s.ok()) return s;
-  if (options.threads == 0)
-    return Status::InvalidArgument("threads: expected at least 1, got 0");
+  if (options.threads == 0) return Status::InvalidArgument("threads: expected at least 1, got 0");
   auto impl = std::make_unique<Impl>();
   impl->spec = spec;
   impl->options = options;

@@ -16,7 +16,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-
 // Sums the stored entries of every trace a learner visits (and nothing else):
 // what one update walks over. A trace shows itself as NAME/index (a sparse
 // trace's entries) or NAME/dense (traces/*_trace.h).
@@ -205,13 +204,13 @@ class UnitBase : public Unit {
   std::size_t fs_ = 0;
   std::size_t policy_ = kNone;
   bool on_policy_ = false;
-  QuestionFrame question_;  // gamma, lambda, and each demon's C_t, Z_t at S_t
-  std::vector<double> y_prev_, y_cur_;                   // (K) predictions at S_{t-1}, S_t
-  double gamma_prev_ = 0.0, lambda_prev_ = 0.0;          // gamma(S_{t-1}), lambda(S_{t-1})
+  QuestionFrame question_;                       // gamma, lambda, and each demon's C_t, Z_t at S_t
+  std::vector<double> y_prev_, y_cur_;           // (K) predictions at S_{t-1}, S_t
+  double gamma_prev_ = 0.0, lambda_prev_ = 0.0;  // gamma(S_{t-1}), lambda(S_{t-1})
   double gamma_cur_ = 0.0, lambda_cur_ = 0.0;
-  double rho_ = 1.0;                                     // rho_{t-1} of this step
-  std::uint64_t fresh_ = 1;         // no S_{t-1} to learn from (start, or after a gap)
-  bool returns_pending_ = false;    // step_returns has a transition to take
+  double rho_ = 1.0;              // rho_{t-1} of this step
+  std::uint64_t fresh_ = 1;       // no S_{t-1} to learn from (start, or after a gap)
+  bool returns_pending_ = false;  // step_returns has a transition to take
   std::unique_ptr<OnlineReturns> returns_;
   RemapSink remap_;
 };
@@ -225,8 +224,9 @@ class PredictionUnit final : public UnitBase {
     if (Status s = u->init_common(b); !s.ok()) return s;
     const DemonSpec& d = b.spec->demons[b.demons[0]];
     auto l = make_prediction_learner<Real>(d.learner, b.n_features, b.demons.size());
-    if (!l.ok()) return Status::InvalidArgument(d.where.str() + ": demon \"" + d.name +
-                                                "\": " + l.status().message());
+    if (!l.ok())
+      return Status::InvalidArgument(d.where.str() + ": demon \"" + d.name +
+                                     "\": " + l.status().message());
     u->learner_ = std::move(l).value();
     u->v_.assign(b.demons.size(), 0.0);
     return std::unique_ptr<Unit>(std::move(u));
@@ -314,8 +314,8 @@ class PredictionUnit final : public UnitBase {
   double bytes_touched(const StepFrame& f) override {
     TraceSizeVisitor tv;
     learner_->visit_state(tv);
-    const double row = static_cast<double>(demons_.size() * sizeof(Real)) *
-                       (learner_->has_h() ? 2.0 : 1.0);
+    const double row =
+        static_cast<double>(demons_.size() * sizeof(Real)) * (learner_->has_h() ? 2.0 : 1.0);
     const double x = static_cast<double>(f.x_prev[fs_].size() + f.x_cur[fs_].size());
     // Each trace entry: its weight rows read and written, the entry itself
     // read and written; each feature of x_t, x_tp1: its rows read (the dots).
@@ -376,8 +376,9 @@ class ActionUnit final : public UnitBase {
     const DemonSpec& d = b.spec->demons[b.demons[0]];
     const std::size_t n_actions = b.spec->actions.size();
     auto l = make_control_learner<Real>(d.learner, b.n_features, n_actions);
-    if (!l.ok()) return Status::InvalidArgument(d.where.str() + ": demon \"" + d.name +
-                                                "\": " + l.status().message());
+    if (!l.ok())
+      return Status::InvalidArgument(d.where.str() + ": demon \"" + d.name +
+                                     "\": " + l.status().message());
     u->learner_ = std::move(l).value();
     u->control_ = d.kind == DemonSpec::Kind::kControl;
     u->q_cur_.assign(n_actions, 0.0);
@@ -499,7 +500,6 @@ class ActionUnit final : public UnitBase {
  private:
   ActionUnit() = default;
 
-
   void fill_policy(std::size_t p, const StepFrame& f) {
     const PolicySpec& ps = spec_->policies[p];
     const std::size_t n = f.n_actions;
@@ -537,7 +537,7 @@ class ActionUnit final : public UnitBase {
 
   std::unique_ptr<ControlLearner<Real>> learner_;
   bool control_ = false;
-  std::vector<double> q_cur_;  // (n_actions) q(S_t, .)
+  std::vector<double> q_cur_;                       // (n_actions) q(S_t, .)
   std::uint64_t greedy_cur_ = 0, greedy_prev_ = 0;  // greedy actions at S_t, S_{t-1}
   std::vector<std::size_t> own_policies_;
 };

@@ -14,12 +14,12 @@
 #include <string>
 #include <vector>
 
-#include "horde/questions/question_frame.h"
-#include "horde/features/sparse_vector.h"
 #include "horde/engine/horde.h"
 #include "horde/engine/online_return.h"
-#include "horde/state/state_visitor.h"
+#include "horde/features/sparse_vector.h"
 #include "horde/questions/horde_spec.h"
+#include "horde/questions/question_frame.h"
+#include "horde/state/state_visitor.h"
 
 namespace horde {
 
@@ -28,11 +28,11 @@ namespace horde {
 // Everything here is written before a stage starts and only read during it,
 // except the value and policy arrays, of which each unit writes its own rows.
 struct StepFrame {
-  bool learn = false;         // a transition is learned this step
-  std::size_t action = 0;     // A_{t-1}
-  double b = 1.0;             // b(A_{t-1}|S_{t-1})
-  std::uint64_t step = 0;     // the number of transitions learned before this one
-  std::uint64_t obs = 0;      // the index of S_t among the observations (0-based)
+  bool learn = false;      // a transition is learned this step
+  std::size_t action = 0;  // A_{t-1}
+  double b = 1.0;          // b(A_{t-1}|S_{t-1})
+  std::uint64_t step = 0;  // the number of transitions learned before this one
+  std::uint64_t obs = 0;   // the index of S_t among the observations (0-based)
   std::size_t n_actions = 0;
   bool parallel_returns = true;  // units step their online returns themselves
   // Per feature set f: x(S_{t-1}) and x(S_t); phi(S_{t-1}, .) and phi(S_t, .)
@@ -81,8 +81,8 @@ class Unit {
   const UnitCounters& counters() const { return counters_; }
 
  protected:
-  std::vector<std::size_t> demons_;     // indices into HordeSpec::demons
-  std::vector<std::uint64_t> frozen_;   // (K) 1 once frozen (u64: checkpointed as is)
+  std::vector<std::size_t> demons_;       // indices into HordeSpec::demons
+  std::vector<std::uint64_t> frozen_;     // (K) 1 once frozen (u64: checkpointed as is)
   std::vector<std::uint64_t> frozen_at_;  // (K) the step it was frozen at
   std::uint64_t n_frozen_ = 0;
   UnitCounters counters_;
@@ -93,9 +93,9 @@ struct UnitBuild {
   const HordeSpec* spec = nullptr;
   std::vector<std::size_t> demons;  // same feature set, policy, gamma, lambda, learner
   std::size_t stage = 0;
-  std::size_t n_features = 0;       // x size, or the stacked phi size
-  std::span<double> signals;        // the engine's signal array (stable)
-  std::span<double> demon_values;   // the engine's values array (stable)
+  std::size_t n_features = 0;      // x size, or the stacked phi size
+  std::span<double> signals;       // the engine's signal array (stable)
+  std::span<double> demon_values;  // the engine's values array (stable)
   // Control demons: the policies (indices) that are greedy / epsilon-greedy /
   // softmax of this demon, which the unit fills in at every state.
   std::vector<std::size_t> own_policies;

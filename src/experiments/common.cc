@@ -1,5 +1,7 @@
 #include "experiments/common.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -8,8 +10,6 @@
 #include <mutex>
 #include <thread>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "horde/questions/horde_file.h"
 #include "horde/run/shipped.h"
@@ -70,8 +70,7 @@ Result<ProseReport> start_report(std::string_view experiment, const ExperimentOp
   return ProseReport{std::move(report).value(), std::move(prose).value()};
 }
 
-TemplateValues demon_values(const DemonSpec& d, std::string_view horde_file,
-                            TemplateValues more) {
+TemplateValues demon_values(const DemonSpec& d, std::string_view horde_file, TemplateValues more) {
   TemplateValues v = {{"demon", d.name},
                       {"horde_file", std::string(horde_file)},
                       {"gamma", d.gamma.text},
@@ -111,8 +110,9 @@ Result<SensorWiring> wire_sensors(std::string_view experiment, const HordeSpec& 
   SensorWiring w;
   w.signal_sensor.assign(spec.signals.size(), kNone);
   for (std::size_t i : spec.sensor_signals()) {
-    const auto it = std::find_if(robot.sensors.begin(), robot.sensors.end(),
-                                 [&](const SensorInfo& r) { return r.name == spec.signals[i].sensor; });
+    const auto it =
+        std::find_if(robot.sensors.begin(), robot.sensors.end(),
+                     [&](const SensorInfo& r) { return r.name == spec.signals[i].sensor; });
     if (it == robot.sensors.end())
       return Status::InvalidArgument(fmt::format("{}: the {} has no sensor \"{}\"", experiment,
                                                  robot.name, spec.signals[i].sensor));
@@ -133,9 +133,13 @@ Status check_features_read_sensors(std::string_view experiment, const HordeSpec&
   return Status::Ok();
 }
 
-RunProgress::RunProgress(const ExperimentOptions& options, std::string_view name,
-                         std::string what, std::size_t total, std::chrono::seconds period)
-    : options_(options), name_(name), what_(std::move(what)), total_(total), period_(period),
+RunProgress::RunProgress(const ExperimentOptions& options, std::string_view name, std::string what,
+                         std::size_t total, std::chrono::seconds period)
+    : options_(options),
+      name_(name),
+      what_(std::move(what)),
+      total_(total),
+      period_(period),
       last_(std::chrono::steady_clock::now()) {}
 
 void RunProgress::done() {

@@ -52,8 +52,7 @@ Result<ProseReport> start_report(std::string_view experiment, const ExperimentOp
 // A demon's question and answer in a report's text: {{demon}}, {{horde_file}},
 // {{gamma}} (its expression), {{lambda}}, {{learner}}, {{alpha}} and
 // {{alpha_h}}, before `more`.
-TemplateValues demon_values(const DemonSpec& d, std::string_view horde_file,
-                            TemplateValues more);
+TemplateValues demon_values(const DemonSpec& d, std::string_view horde_file, TemplateValues more);
 
 // The values of a report's "wall-time" section: {{wall}} (seconds),
 // {{threads}} and {{quick_note}} (" (quick mode)" in quick mode, else "").

@@ -44,8 +44,7 @@ std::span<const ExperimentInfo> all_experiments() {
        "Rafiee 2018, chapter 7; Rafiee et al. 2019, section 6", run_thesis_time_to_align},
       {"lego-light-seeker",
        "linear Q-learning drives a Lego robot to a lamp through noisy light sensors",
-       "the Lego light-seeker paper, tables 1-3, figures 2-4",
-       run_lego_light_seeker},
+       "the Lego light-seeker paper, tables 1-3, figures 2-4", run_lego_light_seeker},
   };
   return kExperiments;
 }

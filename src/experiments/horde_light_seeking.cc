@@ -18,6 +18,10 @@
 // against the random behaviour for the same time, over seven pairs of runs.
 // The greedy policy is rebuilt from the demon's weights and a mirror of the
 // engine's feature set (action_values.h).
+#include "experiments/horde_light_seeking.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -32,19 +36,15 @@
 #include <variant>
 #include <vector>
 
-#include <fmt/format.h>
-
-#include "experiments/horde_light_seeking.h"
-
 #include "experiments/action_values.h"
 #include "experiments/common.h"
 #include "experiments/experiments.h"
 #include "experiments/report_template.h"
-#include "horde/report/report.h"
-#include "horde/features/feature_set.h"
 #include "horde/engine/horde.h"
-#include "horde/run/runner.h"
+#include "horde/features/feature_set.h"
+#include "horde/report/report.h"
 #include "horde/robots/robot.h"
+#include "horde/run/runner.h"
 #include "horde/streams/stream.h"
 #include "horde/util/random.h"
 
@@ -84,8 +84,8 @@ Plan make_plan(bool quick) {
 struct Setup : SensorWiring {
   HordeSpec spec;
   RobotOptions robot;
-  std::vector<double> behaviour;           // the file's behaviour policy: fixed probabilities
-  std::size_t light = 0;                   // the robot sensor the cumulant scales
+  std::vector<double> behaviour;  // the file's behaviour policy: fixed probabilities
+  std::size_t light = 0;          // the robot sensor the cumulant scales
   std::string light_name;
   std::size_t feature_set = 0;
 };
@@ -125,8 +125,7 @@ Result<Setup> make_setup(std::uint64_t seed) {
   s.light = s.robot_sensor[s.signal_sensor[light]];
   s.light_name = s.spec.signals[light].name;
   s.feature_set = d.feature_set;
-  if (Status st = check_features_read_sensors(kName, s.spec, s, s.feature_set); !st.ok())
-    return st;
+  if (Status st = check_features_read_sensors(kName, s.spec, s, s.feature_set); !st.ok()) return st;
   return s;
 }
 
@@ -257,8 +256,8 @@ Result<std::vector<Snapshot>> learn(const Setup& s, const TrainingSet& data, std
     if (horde.frozen(0))
       return Status::Diverged(fmt::format("{}: the demon diverged in pass {}", kName, pass));
     snapshots.push_back({pass, mirror, horde.weights(0)});
-    progress(options, kName, fmt::format("pass {}/{} over {} steps", pass, passes,
-                                         data.actions.size()));
+    progress(options, kName,
+             fmt::format("pass {}/{} over {} steps", pass, passes, data.actions.size()));
   }
   return snapshots;
 }
@@ -321,9 +320,8 @@ Result<Curves> test(const Setup& s, const Plan& plan, const Snapshot& snapshot,
   Status st = parallel_for(2 * plan.pairs, worker_threads(options), [&](std::size_t i) -> Status {
     const std::size_t pair = i / 2;
     const bool learned = i % 2 == 0;
-    Result<std::vector<double>> light =
-        test_run(s, learned ? &snapshot : nullptr, plan.test_steps,
-                 derive_seed(options.seed, {30, pair}));
+    Result<std::vector<double>> light = test_run(s, learned ? &snapshot : nullptr, plan.test_steps,
+                                                 derive_seed(options.seed, {30, pair}));
     if (!light.ok()) return light.status();
     (learned ? c.learned : c.random)[pair] = std::move(light).value();
     return Status::Ok();
@@ -384,18 +382,18 @@ Status write_report(const Setup& s, const Plan& plan, const std::vector<Curves>&
   report.heading("What the paper did");
   if (Status st = prose.append(report, "what-the-paper-did"); !st.ok()) return st;
   report.heading("What we did");
-  if (Status st = prose.append(
-          report, "what-we-did",
-          {{"lamp_x", kLampX},
-           {"lamp_y", kLampY},
-           {"training_steps", plan.training_steps},
-           {"passes", plan.passes},
-           {"heading", heading_away_from(0, 0, kLampX, kLampY)},
-           {"test_steps", plan.test_steps},
-           {"test_seconds", static_cast<double>(plan.test_steps) * s.spec.time_step},
-           {"pairs", plan.pairs},
-           {"light", s.light_name},
-           {"final_steps", plan.final_steps}});
+  if (Status st =
+          prose.append(report, "what-we-did",
+                       {{"lamp_x", kLampX},
+                        {"lamp_y", kLampY},
+                        {"training_steps", plan.training_steps},
+                        {"passes", plan.passes},
+                        {"heading", heading_away_from(0, 0, kLampX, kLampY)},
+                        {"test_steps", plan.test_steps},
+                        {"test_seconds", static_cast<double>(plan.test_steps) * s.spec.time_step},
+                        {"pairs", plan.pairs},
+                        {"light", s.light_name},
+                        {"final_steps", plan.final_steps}});
       !st.ok())
     return st;
   report.heading("Results");
@@ -404,17 +402,24 @@ Status write_report(const Setup& s, const Plan& plan, const std::vector<Curves>&
                .title = "Light readings, learned policy against random behaviour (figure 6)",
                .xlabel = "time step (0.5 s)",
                .ylabel = fmt::format("{} reading (mean over {} runs)", s.light_name, plan.pairs),
-               .series = {{.csv = "light_per_step.csv", .x = "step", .y = "learned_mean",
-                           .label = "learned policy", .yerr = "learned_se",
+               .series = {{.csv = "light_per_step.csv",
+                           .x = "step",
+                           .y = "learned_mean",
+                           .label = "learned policy",
+                           .yerr = "learned_se",
                            .where = {fmt::format("pass={}", plan.passes)}},
-                          {.csv = "light_per_step.csv", .x = "step", .y = "random_mean",
-                           .label = "random behaviour", .yerr = "random_se",
+                          {.csv = "light_per_step.csv",
+                           .x = "step",
+                           .y = "random_mean",
+                           .label = "random behaviour",
+                           .yerr = "random_se",
                            .where = {fmt::format("pass={}", plan.passes)}}},
                .caption = "Mean +- standard error over the pairs of runs."});
   report.heading("Simplifications");
   if (Status st = prose.append(report, "simplifications"); !st.ok()) return st;
-  if (Status st = prose.append(report, "wall-time",
-                               {{"wall", result.wall_seconds}, {"threads", worker_threads(options)}});
+  if (Status st =
+          prose.append(report, "wall-time",
+                       {{"wall", result.wall_seconds}, {"threads", worker_threads(options)}});
       !st.ok())
     return st;
   return report.finish(options.plots);

@@ -8,10 +8,14 @@
 // time_to_obstacle.toml) learns, live through the Horde engine's run loop
 // (run/runner.h: the robot as a RobotStream, the timer as its Behaviour, an
 // observer recording each step), the number of 30 ms steps of driving forward
-// until the front IR reading passes the threshold. Figure 2's evaluation: for every approach (a visit) and each of
-// the regions IR = 190-199, 210-219 and 230-239, the demon's prediction
-// q(S_t, forward) on the step the approach entered the region, against the
-// actual return from that step (the engine's online return, docs/online-returns.md).
+// until the front IR reading passes the threshold. Figure 2's evaluation: for every approach (a
+// visit) and each of the regions IR = 190-199, 210-219 and 230-239, the demon's prediction q(S_t,
+// forward) on the step the approach entered the region, against the actual return from that step
+// (the engine's online return, docs/online-returns.md).
+#include "experiments/horde_time_to_obstacle.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -24,17 +28,13 @@
 #include <utility>
 #include <vector>
 
-#include <fmt/format.h>
-
-#include "experiments/horde_time_to_obstacle.h"
-
 #include "experiments/common.h"
 #include "experiments/experiments.h"
 #include "experiments/report_template.h"
-#include "horde/report/report.h"
 #include "horde/engine/horde.h"
-#include "horde/run/runner.h"
+#include "horde/report/report.h"
 #include "horde/robots/robot.h"
+#include "horde/run/runner.h"
 #include "horde/streams/robot_stream.h"
 
 namespace horde::experiments {
@@ -47,9 +47,8 @@ int cycle_phase(std::uint64_t t) {
   return k < kForwardSteps + kReverseSteps ? 1 : 2;
 }
 
-std::vector<std::int64_t> region_entries(std::span<const double> ir0,
-                                         std::span<const int> actions, int forward, double lo,
-                                         double hi) {
+std::vector<std::int64_t> region_entries(std::span<const double> ir0, std::span<const int> actions,
+                                         int forward, double lo, double hi) {
   std::vector<std::int64_t> entries;
   bool in_approach = false;
   for (std::size_t t = 0; t < ir0.size(); ++t) {
@@ -237,8 +236,8 @@ RegionResult evaluate_region(const RunTrace& trace, int forward, double lo, cons
 std::string region_label(double lo) { return fmt::format("{:.0f}-{:.0f}", lo, lo + 9); }
 
 Status write_report(const ExperimentOptions& options, const Shape& shape, const HordeSpec& spec,
-                    const std::vector<std::vector<RegionResult>>& results,
-                    ExperimentResult* out, double wall) {
+                    const std::vector<std::vector<RegionResult>>& results, ExperimentResult* out,
+                    double wall) {
   Result<ProseReport> made = start_report(kName, options, "Time to obstacle (Horde, figure 2)");
   if (!made.ok()) return made.status();
   Report& report = made.value().report;
@@ -249,8 +248,8 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
   for (std::size_t run = 0; run < results.size(); ++run)
     for (std::size_t k = 0; k < kNumRegions; ++k)
       for (const Visit& v : results[run][k].visits)
-        visits.add({static_cast<std::int64_t>(run), static_cast<std::int64_t>(v.visit),
-                    kRegions[k], static_cast<std::int64_t>(v.step), v.prediction, v.ret,
+        visits.add({static_cast<std::int64_t>(run), static_cast<std::int64_t>(v.visit), kRegions[k],
+                    static_cast<std::int64_t>(v.step), v.prediction, v.ret,
                     std::abs(v.prediction - v.ret)});
   if (Status s = report.write_csv("visits.csv", visits); !s.ok()) return s;
 
@@ -298,11 +297,17 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
   std::vector<PlotSeries> series;
   for (double lo : kRegions) {
     const std::string where = fmt::format("region={:.0f}", lo);
-    series.push_back({.csv = "visits.csv", .x = "visit", .y = "return",
-                      .label = "return IR " + region_label(lo), .where = {"run=0", where},
+    series.push_back({.csv = "visits.csv",
+                      .x = "visit",
+                      .y = "return",
+                      .label = "return IR " + region_label(lo),
+                      .where = {"run=0", where},
                       .style = "points"});
-    series.push_back({.csv = "visits.csv", .x = "visit", .y = "prediction",
-                      .label = "prediction IR " + region_label(lo), .where = {"run=0", where}});
+    series.push_back({.csv = "visits.csv",
+                      .x = "visit",
+                      .y = "prediction",
+                      .label = "prediction IR " + region_label(lo),
+                      .where = {"run=0", where}});
   }
   report.plot({.file = "time_to_obstacle.png",
                .title = "Time to obstacle: prediction and return per visit (run 0)",
@@ -357,8 +362,7 @@ Result<ExperimentResult> run_horde_time_to_obstacle(const ExperimentOptions& opt
   ExperimentResult out;
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (Status w = write_report(options, shape, spec.value(), results, &out, wall); !w.ok())
-    return w;
+  if (Status w = write_report(options, shape, spec.value(), results, &out, wall); !w.ok()) return w;
   out.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;

@@ -12,6 +12,10 @@
 // visits 338 and 534 as in the paper. Figure 3's evaluation: for every rest
 // episode (a visit), the prediction q(S_t, stop) on its first step against
 // the actual return from that step (the engine's online return).
+#include "experiments/horde_time_to_stop.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -25,17 +29,13 @@
 #include <variant>
 #include <vector>
 
-#include <fmt/format.h>
-
-#include "experiments/horde_time_to_stop.h"
-
 #include "experiments/common.h"
 #include "experiments/experiments.h"
 #include "experiments/report_template.h"
-#include "horde/report/report.h"
 #include "horde/engine/horde.h"
-#include "horde/run/runner.h"
+#include "horde/report/report.h"
 #include "horde/robots/robot.h"
+#include "horde/run/runner.h"
 #include "horde/streams/robot_stream.h"
 
 namespace horde::experiments {
@@ -83,18 +83,18 @@ struct Shape {
 
 // The paper's switches; the total, 800 (266 visits on wood), is our choice:
 // the figure's axis is not in our copy of the paper.
-constexpr Shape kFull{.runs = 10, .first_switch = 338, .second_switch = 534, .visits = 800,
-                      .window = 10};
-constexpr Shape kQuick{.runs = 2, .first_switch = 100, .second_switch = 180, .visits = 260,
-                       .window = 5};
+constexpr Shape kFull{
+    .runs = 10, .first_switch = 338, .second_switch = 534, .visits = 800, .window = 10};
+constexpr Shape kQuick{
+    .runs = 2, .first_switch = 100, .second_switch = 180, .visits = 260, .window = 5};
 
 // What one run measured, per visit (0-based here; visit v + 1 in the paper's
 // numbering).
 struct RunVisits {
-  std::vector<double> prediction;  // q(S_t, stop) on the rest's first step
+  std::vector<double> prediction;     // q(S_t, stop) on the rest's first step
   std::vector<double> prediction_td;  // the same from the alpha_h = 0 twin (below)
-  std::vector<double> ret;         // the return from that step (steps to stop)
-  std::vector<double> speed;       // wheel0_velocity there
+  std::vector<double> ret;            // the return from that step (steps to stop)
+  std::vector<double> speed;          // wheel0_velocity there
   std::vector<int> surface;
 };
 
@@ -195,12 +195,12 @@ Result<RunVisits> simulate(const HordeSpec& spec, std::uint64_t seed, const Shap
 
 // The numbers of one run, per surface.
 struct SurfaceResult {
-  double mean_return = kNaN;       // steps
-  double final_prediction = kNaN;  // on the surface's last visit
+  double mean_return = kNaN;          // steps
+  double final_prediction = kNaN;     // on the surface's last visit
   double final_prediction_td = kNaN;  // the alpha_h = 0 twin's
-  double error_after = kNaN;       // first `window` visits on the surface
-  double error_before = kNaN;      // last `window` visits on it
-  double mean_speed = kNaN;        // the wheel's velocity at the rest's start
+  double error_after = kNaN;          // first `window` visits on the surface
+  double error_before = kNaN;         // last `window` visits on it
+  double mean_speed = kNaN;           // the wheel's velocity at the rest's start
 };
 
 std::vector<SurfaceResult> evaluate(const RunVisits& v, const Shape& shape) {
@@ -235,8 +235,8 @@ double over_runs(const std::vector<std::vector<SurfaceResult>>& results, std::si
 
 Status write_report(const ExperimentOptions& options, const Shape& shape, const HordeSpec& spec,
                     const std::vector<RunVisits>& runs,
-                    const std::vector<std::vector<SurfaceResult>>& results,
-                    ExperimentResult* out, double wall) {
+                    const std::vector<std::vector<SurfaceResult>>& results, ExperimentResult* out,
+                    double wall) {
   Result<ProseReport> made = start_report(kName, options, "Time to stop (Horde, figure 3)");
   if (!made.ok()) return made.status();
   Report& report = made.value().report;
@@ -249,8 +249,8 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
         fmt::format("{}: expected one tiling of the wheel's velocity", kHordeFile));
   const TileInput& tiles = std::get<TileCoderConfig>(c0).inputs[0];
 
-  Table visits({"run", "visit", "surface", "speed", "prediction", "return", "abs_error",
-                "prediction_td"});
+  Table visits(
+      {"run", "visit", "surface", "speed", "prediction", "return", "abs_error", "prediction_td"});
   for (std::size_t run = 0; run < runs.size(); ++run)
     for (std::size_t k = 0; k < runs[run].prediction.size(); ++k) {
       const RunVisits& v = runs[run];
@@ -289,25 +289,24 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
   report.heading("What the paper did and found");
   if (Status s = prose.append(report, "what-the-paper-did"); !s.ok()) return s;
   report.heading("What we did");
-  if (Status s = prose.append(
-          report, "what-we-did",
-          demon_values(d, kHordeFile,
-                       {{"time_step", spec.time_step},
-                        {"spin_steps", kSpinSteps},
-                        {"rest_steps", kRestSteps},
-                        {"first_switch", shape.first_switch},
-                        {"air_from", shape.first_switch + 1},
-                        {"second_switch", shape.second_switch},
-                        {"wood_from", shape.second_switch + 1},
-                        {"visits", shape.visits},
-                        {"tiles", static_cast<std::int64_t>(tiles.tiles)},
-                        {"tiles_min", tiles.min},
-                        {"tiles_max", tiles.max},
-                        {"tile_width", (tiles.max - tiles.min) / tiles.tiles},
-                        {"runs", shape.runs},
-                        {"first_seed", options.seed},
-                        {"last_seed", options.seed + shape.runs - 1},
-                        {"window", shape.window}}));
+  if (Status s = prose.append(report, "what-we-did",
+                              demon_values(d, kHordeFile,
+                                           {{"time_step", spec.time_step},
+                                            {"spin_steps", kSpinSteps},
+                                            {"rest_steps", kRestSteps},
+                                            {"first_switch", shape.first_switch},
+                                            {"air_from", shape.first_switch + 1},
+                                            {"second_switch", shape.second_switch},
+                                            {"wood_from", shape.second_switch + 1},
+                                            {"visits", shape.visits},
+                                            {"tiles", static_cast<std::int64_t>(tiles.tiles)},
+                                            {"tiles_min", tiles.min},
+                                            {"tiles_max", tiles.max},
+                                            {"tile_width", (tiles.max - tiles.min) / tiles.tiles},
+                                            {"runs", shape.runs},
+                                            {"first_seed", options.seed},
+                                            {"last_seed", options.seed + shape.runs - 1},
+                                            {"window", shape.window}}));
       !s.ok())
     return s;
   report.heading("Our figure");
@@ -315,13 +314,23 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
                .title = "Time to stop: prediction and return per visit (run 0)",
                .xlabel = "visit (rest from spinning speed)",
                .ylabel = "steps of 30 ms to stop",
-               .series = {{.csv = "visits.csv", .x = "visit", .y = "return",
-                           .label = "return", .where = {"run=0"}, .style = "points"},
-                          {.csv = "visits.csv", .x = "visit", .y = "prediction",
-                           .label = "prediction (GQ, the paper's demon)", .where = {"run=0"}},
-                          {.csv = "visits.csv", .x = "visit", .y = "prediction_td",
+               .series = {{.csv = "visits.csv",
+                           .x = "visit",
+                           .y = "return",
+                           .label = "return",
+                           .where = {"run=0"},
+                           .style = "points"},
+                          {.csv = "visits.csv",
+                           .x = "visit",
+                           .y = "prediction",
+                           .label = "prediction (GQ, the paper's demon)",
+                           .where = {"run=0"}},
+                          {.csv = "visits.csv",
+                           .x = "visit",
+                           .y = "prediction_td",
                            .label = "prediction with alpha_h = 0 (off-policy TD)",
-                           .where = {"run=0"}, .style = "dashed"}},
+                           .where = {"run=0"},
+                           .style = "dashed"}},
                .vlines = {static_cast<double>(shape.first_switch) + 0.5,
                           static_cast<double>(shape.second_switch) + 0.5},
                .caption = "Like figure 3: carpet, then air, then wood (dotted lines: the "
@@ -336,31 +345,30 @@ Status write_report(const ExperimentOptions& options, const Shape& shape, const 
   };
   const double step = spec.time_step;
   auto n = [&](const std::string& name) { return out->number(name); };
-  if (Status s = prose.append(
-          report, "our-numbers",
-          {{"return_carpet", n("mean_return_carpet")},
-           {"return_air", n("mean_return_air")},
-           {"return_wood", n("mean_return_wood")},
-           {"seconds_carpet", n("mean_return_carpet") * step},
-           {"seconds_air", n("mean_return_air") * step},
-           {"seconds_wood", n("mean_return_wood") * step},
-           {"final_carpet", n("final_prediction_carpet")},
-           {"final_air", n("final_prediction_air")},
-           {"final_wood", n("final_prediction_wood")},
-           {"after_air", n("error_after_switch_air")},
-           {"before_air", n("error_before_next_switch_air")},
-           {"after_wood", n("error_after_switch_wood")},
-           {"before_wood", n("error_before_next_switch_wood")},
-           {"below_carpet", below("carpet", "")},
-           {"below_air", below("air", "")},
-           {"below_wood", below("wood", "")},
-           {"demon", d.name},
-           {"td_carpet", n("final_prediction_td_carpet")},
-           {"td_air", n("final_prediction_td_air")},
-           {"td_wood", n("final_prediction_td_wood")},
-           {"td_below_carpet", below("carpet", "td_")},
-           {"td_below_air", below("air", "td_")},
-           {"td_below_wood", below("wood", "td_")}});
+  if (Status s = prose.append(report, "our-numbers",
+                              {{"return_carpet", n("mean_return_carpet")},
+                               {"return_air", n("mean_return_air")},
+                               {"return_wood", n("mean_return_wood")},
+                               {"seconds_carpet", n("mean_return_carpet") * step},
+                               {"seconds_air", n("mean_return_air") * step},
+                               {"seconds_wood", n("mean_return_wood") * step},
+                               {"final_carpet", n("final_prediction_carpet")},
+                               {"final_air", n("final_prediction_air")},
+                               {"final_wood", n("final_prediction_wood")},
+                               {"after_air", n("error_after_switch_air")},
+                               {"before_air", n("error_before_next_switch_air")},
+                               {"after_wood", n("error_after_switch_wood")},
+                               {"before_wood", n("error_before_next_switch_wood")},
+                               {"below_carpet", below("carpet", "")},
+                               {"below_air", below("air", "")},
+                               {"below_wood", below("wood", "")},
+                               {"demon", d.name},
+                               {"td_carpet", n("final_prediction_td_carpet")},
+                               {"td_air", n("final_prediction_td_air")},
+                               {"td_wood", n("final_prediction_td_wood")},
+                               {"td_below_carpet", below("carpet", "td_")},
+                               {"td_below_air", below("air", "td_")},
+                               {"td_below_wood", below("wood", "td_")}});
       !s.ok())
     return s;
   report.heading("Simplifications");

@@ -19,7 +19,6 @@ struct Overloaded : Ts... {
 template <class... Ts>
 Overloaded(Ts...) -> Overloaded<Ts...>;
 
-
 }  // namespace
 
 Result<FeatureSet> FeatureSet::create(const FeatureSetConfig& config) {
@@ -94,21 +93,19 @@ bool FeatureSet::compute(std::span<const double> inputs, int last_action, Sparse
   bool healthy = true;
   for (std::size_t c = 0; c < components_.size(); ++c) {
     const auto offset = static_cast<FeatureIndex>(offsets_[c]);
-    healthy &=
-        std::visit(Overloaded{
-                       [&](TileCoder& tc) { return tc.append(inputs, offset, x, &diagnostics_); },
-                       [&](const BiasFeature& b) {
-                         b.append(offset, x);
-                         return true;
-                       },
-                       [&](const LastActionFeature& la) {
-                         return la.append(last_action, offset, x, &diagnostics_);
-                       },
-                       [&](const SignalFeatures& sf) {
-                         return sf.append(inputs, offset, x, &diagnostics_);
-                       },
-                   },
-                   components_[c]);
+    healthy &= std::visit(
+        Overloaded{
+            [&](TileCoder& tc) { return tc.append(inputs, offset, x, &diagnostics_); },
+            [&](const BiasFeature& b) {
+              b.append(offset, x);
+              return true;
+            },
+            [&](const LastActionFeature& la) {
+              return la.append(last_action, offset, x, &diagnostics_);
+            },
+            [&](const SignalFeatures& sf) { return sf.append(inputs, offset, x, &diagnostics_); },
+        },
+        components_[c]);
   }
   ++diagnostics_.computes;
   if (!healthy) ++diagnostics_.degraded_computes;
@@ -123,8 +120,8 @@ void FeatureSet::visit_state(StateVisitor& v) {
     }
   }
   FeatureDiagnostics& d = diagnostics_;
-  std::uint64_t counters[] = {d.computes, d.degraded_computes, d.non_finite_inputs,
-                              d.merged_tiles, d.invalid_actions};
+  std::uint64_t counters[] = {d.computes, d.degraded_computes, d.non_finite_inputs, d.merged_tiles,
+                              d.invalid_actions};
   v.visit("diagnostics", std::span<std::uint64_t>(counters));
   if (!v.loading() || !v.ok()) return;
   d.computes = counters[0];

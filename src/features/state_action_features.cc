@@ -21,12 +21,12 @@ Result<StateActionFeatures> StateActionFeatures::create(const FeatureSet& set,
     size += set.component_size(c);
   }
   // The most active per part: bounded by the whole set's and by its size.
-  auto stacker = ActionStacker::create({.num_actions = n_actions,
-                                        .state_size = state_size,
-                                        .state_max_active = std::min(set.max_active(), state_size),
-                                        .shared_size = shared_size,
-                                        .shared_max_active =
-                                            std::min(set.max_active(), shared_size)});
+  auto stacker =
+      ActionStacker::create({.num_actions = n_actions,
+                             .state_size = state_size,
+                             .state_max_active = std::min(set.max_active(), state_size),
+                             .shared_size = shared_size,
+                             .shared_max_active = std::min(set.max_active(), shared_size)});
   if (!stacker.ok()) return stacker.status();
   return StateActionFeatures(std::move(is_shared), std::move(begin), std::move(end),
                              std::move(new_offset), std::move(stacker).value(), set.max_active(),
@@ -59,8 +59,10 @@ void StateActionFeatures::stack(SparseView x) {
     }
     const FeatureIndex k = i - begin_[c] + new_offset_[c];
     SparseVector& part = shared_[c] ? x_shared_ : x_state_;
-    if (x.binary()) part.push_back(k);
-    else part.push_back(k, x.values[j]);
+    if (x.binary())
+      part.push_back(k);
+    else
+      part.push_back(k, x.values[j]);
   }
   stacker_.stack(x_state_.view(), x_shared_.view());
   for (std::size_t a = 0; a < phi_.size(); ++a) phi_[a] = stacker_.phi(a);

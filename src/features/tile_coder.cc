@@ -226,9 +226,8 @@ void TileCoder::visit_state(StateVisitor& v) {
       config_.layout == TilingLayout::kJoint ? config_.inputs.size() + 1 : 3);
   for (std::size_t e = 0; e < lengths.size(); ++e) {
     if (lengths[e] != length) {
-      v.fail("iht_lengths",
-             fmt::format("tuple {} has {} integers, but {} codes tuples of {}", e, lengths[e],
-                         where(config_), length));
+      v.fail("iht_lengths", fmt::format("tuple {} has {} integers, but {} codes tuples of {}", e,
+                                        lengths[e], where(config_), length));
       return;
     }
   }

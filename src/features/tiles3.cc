@@ -64,8 +64,7 @@ std::span<const std::int64_t> IHT::tuple(std::size_t i) const {
   return {keys_.data() + entries_[i].offset, static_cast<std::size_t>(entries_[i].length)};
 }
 
-void IHT::export_tuples(std::vector<std::int64_t>* keys,
-                        std::vector<std::int64_t>* lengths) const {
+void IHT::export_tuples(std::vector<std::int64_t>* keys, std::vector<std::int64_t>* lengths) const {
   // keys_ is already packed in index order.
   keys->assign(keys_.begin(), keys_.end());
   lengths->resize(entries_.size());
@@ -90,8 +89,8 @@ Status IHT::restore(std::span<const std::int64_t> keys, std::span<const std::int
   std::size_t total = 0;
   for (std::size_t e = 0; e < lengths.size(); ++e) {
     if (lengths[e] < 0 || static_cast<std::uint64_t>(lengths[e]) > keys.size() - total)
-      return fail(fmt::format("tuple {} has length {}, beyond the {} integers given", e,
-                              lengths[e], keys.size()));
+      return fail(fmt::format("tuple {} has length {}, beyond the {} integers given", e, lengths[e],
+                              keys.size()));
     total += static_cast<std::size_t>(lengths[e]);
   }
   if (total != keys.size())

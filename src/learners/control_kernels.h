@@ -12,10 +12,10 @@
 #include <span>
 
 #include "horde/features/sparse_vector.h"
-#include "horde/util/argmax.h"
 #include "horde/learners/weights.h"
 #include "horde/traces/dense_trace.h"
 #include "horde/traces/sparse_trace.h"
+#include "horde/util/argmax.h"
 #include "learners/kernels.h"
 
 namespace horde::kernels {

@@ -23,7 +23,7 @@ GTDLambda<Real, Trace>::GTDLambda(std::size_t n_features, std::size_t n_demons,
 
 template <typename Real, typename Trace>
 void GTDLambda<Real, Trace>::do_update(const Transition& t, std::span<const double> cumulant,
-                                 std::span<const double> terminal) {
+                                       std::span<const double> terminal) {
   auto& w = this->w_;
   auto& h = this->h_;
   const std::size_t K = w.n_demons();

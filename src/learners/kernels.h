@@ -8,17 +8,16 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstdint>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
-#include "horde/traces/dense_trace.h"
-#include "horde/traces/sparse_trace.h"
-
 #include "horde/features/sparse_vector.h"
 #include "horde/learners/weights.h"
+#include "horde/traces/dense_trace.h"
+#include "horde/traces/sparse_trace.h"
 
 namespace horde::kernels {
 
@@ -139,7 +138,6 @@ double max_abs_touched(const WeightMatrix<Real>& w, const WeightMatrix<Real>& h,
 
 }  // namespace horde::kernels
 
-
 namespace horde::kernels {
 
 // The TD errors of a group, from values computed with the weights before the
@@ -188,10 +186,10 @@ void set_matrix(WeightMatrix<Real>& m, std::span<const double> in) {
 
 // Every prediction learner is compiled for single and double precision
 // weights and for sparse and dense traces.
-#define HORDE_INSTANTIATE_PREDICTION_LEARNER(Class)      \
-  template class Class<float, ::horde::SparseTrace>;     \
-  template class Class<double, ::horde::SparseTrace>;    \
-  template class Class<float, ::horde::DenseTrace>;      \
+#define HORDE_INSTANTIATE_PREDICTION_LEARNER(Class)   \
+  template class Class<float, ::horde::SparseTrace>;  \
+  template class Class<double, ::horde::SparseTrace>; \
+  template class Class<float, ::horde::DenseTrace>;   \
   template class Class<double, ::horde::DenseTrace>
 
 #endif  // HORDE_SRC_LEARNERS_KERNELS_H_

@@ -1,10 +1,10 @@
 #include "horde/learners/registry.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "learners/learner_table.h"
 
@@ -36,9 +36,9 @@ Status check_range(std::string_view field, double v, double lo, bool lo_open, do
                    bool hi_open) {
   const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
   if (ok) return Status::Ok();
-  std::string range = fmt::format("{}{}, {}{}", lo_open ? "(" : "[", lo,
-                                  std::isinf(hi) ? "inf" : fmt::format("{}", hi),
-                                  hi_open ? ")" : "]");
+  std::string range =
+      fmt::format("{}{}, {}{}", lo_open ? "(" : "[", lo,
+                  std::isinf(hi) ? "inf" : fmt::format("{}", hi), hi_open ? ")" : "]");
   return Status::InvalidArgument(
       fmt::format("parameter {} = {} is out of range: expected a number in {}", field, v, range));
 }
@@ -61,7 +61,8 @@ Status validate(const LearnerSpec& spec) {
   const LearnerInfo* info = find_learner(spec.algorithm);
   if (info == nullptr) {
     std::string names;
-    for (const LearnerInfo& i : all_learners()) names += fmt::format("{}{}", names.empty() ? "" : ", ", i.name);
+    for (const LearnerInfo& i : all_learners())
+      names += fmt::format("{}{}", names.empty() ? "" : ", ", i.name);
     return Status::InvalidArgument(
         fmt::format("unknown algorithm '{}': expected one of {}", spec.algorithm, names));
   }
@@ -75,19 +76,25 @@ Status validate(const LearnerSpec& spec) {
     bool hi_open;
   };
   const Check checks[] = {
-      {"alpha", p.alpha, 0, true, inf, true},       {"alpha_h", p.alpha_h, 0, false, inf, true},
-      {"beta", p.beta, 0, false, 1, false},         {"zeta", p.zeta, 0, false, 1, false},
-      {"psi0", p.psi0, 0, true, inf, true},         {"psi_max", p.psi_max, 0, true, inf, true},
-      {"rho_bar", p.rho_bar, 0, true, inf, false},  {"c_bar", p.c_bar, 0, true, inf, false},
-      {"tdrc_beta", p.tdrc_beta, 0, false, inf, true}, {"epsilon", p.epsilon, 0, false, 1, false},
+      {"alpha", p.alpha, 0, true, inf, true},
+      {"alpha_h", p.alpha_h, 0, false, inf, true},
+      {"beta", p.beta, 0, false, 1, false},
+      {"zeta", p.zeta, 0, false, 1, false},
+      {"psi0", p.psi0, 0, true, inf, true},
+      {"psi_max", p.psi_max, 0, true, inf, true},
+      {"rho_bar", p.rho_bar, 0, true, inf, false},
+      {"c_bar", p.c_bar, 0, true, inf, false},
+      {"tdrc_beta", p.tdrc_beta, 0, false, inf, true},
+      {"epsilon", p.epsilon, 0, false, 1, false},
   };
   for (const Check& c : checks) {
     if (!uses_param(*info, c.field)) continue;
     if (Status s = check_range(c.field, c.v, c.lo, c.lo_open, c.hi, c.hi_open); !s.ok()) return s;
   }
   if (uses_param(*info, "psi_max") && p.psi_max < p.psi0)
-    return Status::InvalidArgument(fmt::format(
-        "parameter psi_max = {} is out of range: expected psi_max >= psi0 = {}", p.psi_max, p.psi0));
+    return Status::InvalidArgument(
+        fmt::format("parameter psi_max = {} is out of range: expected psi_max >= psi0 = {}",
+                    p.psi_max, p.psi0));
   // TDRC's decay h *= (1 - alpha_h beta) must shrink h, or it is not a regulariser.
   if (uses_param(*info, "tdrc_beta") && p.alpha_h * p.tdrc_beta >= 1.0)
     return Status::InvalidArgument(fmt::format(
@@ -100,8 +107,8 @@ Status validate(const LearnerSpec& spec) {
 
 template <typename Real>
 Result<std::unique_ptr<PredictionLearner<Real>>> make_prediction_learner(const LearnerSpec& spec,
-                                                                        std::size_t n_features,
-                                                                        std::size_t n_demons) {
+                                                                         std::size_t n_features,
+                                                                         std::size_t n_demons) {
   if (Status s = validate(spec); !s.ok()) return s;
   const LearnerInfo* info = find_learner(spec.algorithm);
   if (info->control)

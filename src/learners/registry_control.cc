@@ -1,7 +1,6 @@
-#include "horde/learners/control_registry.h"
-
 #include <fmt/format.h>
 
+#include "horde/learners/control_registry.h"
 #include "learners/learner_table.h"
 
 namespace horde {

@@ -18,7 +18,7 @@ TDLambda<Real, Trace>::TDLambda(std::size_t n_features, std::size_t n_demons,
 
 template <typename Real, typename Trace>
 void TDLambda<Real, Trace>::do_update(const Transition& t, std::span<const double> cumulant,
-                                 std::span<const double> terminal) {
+                                      std::span<const double> terminal) {
   auto& w = this->w_;
   const std::size_t K = w.n_demons();
   // delta_t = C + (1 - gamma_tp1) Z + gamma_tp1 w.x_tp1 - w.x_t

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "horde/questions/horde_file.h"
+#include "horde/run/shipped.h"
 #include "python/bindings.h"
 #include "questions/loader.h"
-#include "horde/run/shipped.h"
 
 namespace horde::python {
 namespace {

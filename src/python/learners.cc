@@ -16,10 +16,10 @@
 #include <utility>
 #include <vector>
 
-#include "horde/state/checkpoint.h"
 #include "horde/learners/control_registry.h"
-#include "horde/state/state_visitor.h"
 #include "horde/learners/registry.h"
+#include "horde/state/checkpoint.h"
+#include "horde/state/state_visitor.h"
 #include "python/bindings.h"
 #include "questions/loader.h"
 

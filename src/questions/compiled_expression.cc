@@ -1,8 +1,8 @@
 #include "horde/questions/compiled_expression.h"
 
-#include <limits>
-
 #include <muParser.h>
+
+#include <limits>
 
 namespace horde {
 

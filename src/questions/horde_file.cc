@@ -250,13 +250,13 @@ void read_feature_sets(const Source& src, const TableReader& root, HordeSpec* sp
               if (index == kNone) {
                 std::vector<std::string> all;
                 for (const SignalSpec& sg : spec->signals) all.push_back(sg.name);
-                fail(src.at(n), fmt::format("{}: unknown signal \"{}\"{}; signals are: {}",
-                                            cr.context(), signal, did_you_mean(signal, all),
-                                            name_list(all)));
+                fail(src.at(n),
+                     fmt::format("{}: unknown signal \"{}\"{}; signals are: {}", cr.context(),
+                                 signal, did_you_mean(signal, all), name_list(all)));
               }
               if (std::find(sc.indices.begin(), sc.indices.end(), index) != sc.indices.end())
-                fail(src.at(n), fmt::format("{}: signal \"{}\" is listed twice", cr.context(),
-                                            signal));
+                fail(src.at(n),
+                     fmt::format("{}: signal \"{}\" is listed twice", cr.context(), signal));
               sc.indices.push_back(index);
             }
             fs.config.components.emplace_back(std::move(sc));
@@ -271,10 +271,10 @@ void read_feature_sets(const Source& src, const TableReader& root, HordeSpec* sp
                 .num_actions = static_cast<int>(spec->actions.size()), .name = name});
             shared = cr.boolean("shared", false);
           } else {
-            fail(src.at(*type_node),
-                 fmt::format("{}: type: expected one of \"tiles\", \"signals\", \"bias\", \"last_action\", got "
-                             "\"{}\"",
-                             context, type));
+            fail(src.at(*type_node), fmt::format("{}: type: expected one of \"tiles\", "
+                                                 "\"signals\", \"bias\", \"last_action\", got "
+                                                 "\"{}\"",
+                                                 context, type));
           }
           fs.shared.push_back(shared);
         },

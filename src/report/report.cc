@@ -1,16 +1,16 @@
 #include "horde/report/report.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <utility>
 
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
-
-#include "report/scripts.h"
 #include "report/process.h"
+#include "report/scripts.h"
 
 namespace horde {
 namespace {
@@ -67,10 +67,10 @@ nlohmann::json to_json(const PlotSpec& p) {
                       {"split_by", s.split_by},
                       {"style", s.style},
                       {"times", s.times}});
-  nlohmann::json j = {{"file", p.file},     {"title", p.title}, {"xlabel", p.xlabel},
-                      {"ylabel", p.ylabel}, {"series", series}, {"logx", p.logx},
+  nlohmann::json j = {{"file", p.file},     {"title", p.title},   {"xlabel", p.xlabel},
+                      {"ylabel", p.ylabel}, {"series", series},   {"logx", p.logx},
                       {"logy", p.logy},     {"vlines", p.vlines}, {"width", p.width},
-                      {"height", p.height}, {"xlim", p.xlim},   {"legend", p.legend}};
+                      {"height", p.height}, {"xlim", p.xlim},     {"legend", p.legend}};
   if (!p.panels.empty()) {
     nlohmann::json panels = nlohmann::json::array();
     for (const PlotSpec& panel : p.panels) panels.push_back(to_json(panel));
@@ -176,11 +176,9 @@ Status Report::finish(bool plots) {
     if (Status s = write_file(path("plot.py"), script); !s.ok()) return s;
     // Absolute: the command changes directory before it writes the log.
     std::error_code abs_ec;
-    const std::string log =
-        std::filesystem::absolute(path(".plot.log"), abs_ec).string();
-    const std::string cmd = fmt::format("cd {} && {} plot.py plots.json > {} 2>&1",
-                                        sh_quote(dir_), sh_quote(python_interpreter()),
-                                        sh_quote(log));
+    const std::string log = std::filesystem::absolute(path(".plot.log"), abs_ec).string();
+    const std::string cmd = fmt::format("cd {} && {} plot.py plots.json > {} 2>&1", sh_quote(dir_),
+                                        sh_quote(python_interpreter()), sh_quote(log));
     const int rc = std::system(cmd.c_str());
     std::error_code ec;
     drawn_ = rc == 0;

@@ -41,18 +41,18 @@ constexpr double kVoltCount = 0.1;
 // would go with the square, but the AX-12's own electronics and the gearbox
 // add heat that goes with the work, and a linear rise gives a few degrees at
 // the loads this arm puts on it, as such servos show. A simplification.
-constexpr double kAmbient = 25.0;    // degC
-constexpr double kIdleRise = 5.0;    // degC above ambient with no load
+constexpr double kAmbient = 25.0;      // degC
+constexpr double kIdleRise = 5.0;      // degC above ambient with no load
 constexpr double kHeatPerLoad = 50.0;  // degC at full load
-constexpr double kHeatTau = 300.0;   // s
+constexpr double kHeatTau = 300.0;     // s
 
 // The supply (12 V) through its cable and connector: both servos share it,
 // so the voltage each reads sags with their summed current; each draws
 // about 50 mA idle and 0.9 A at stall.
-constexpr double kSupply = 12.0;        // V
-constexpr double kSupplyOhms = 0.5;     // ohm
-constexpr double kIdleAmps = 0.05;      // A per servo
-constexpr double kStallAmps = 0.9;      // A per servo at full load
+constexpr double kSupply = 12.0;     // V
+constexpr double kSupplyOhms = 0.5;  // ohm
+constexpr double kIdleAmps = 0.05;   // A per servo
+constexpr double kStallAmps = 0.9;   // A per servo at full load
 
 // Reading noise, standard deviations at noise = 1 (then quantised as the
 // AX-12 reports).
@@ -102,8 +102,9 @@ RobotInfo dynamixel_info() {
        {"continue", "reverse"},
        "servo 0 moves 0.05 rad on in the direction it last moved, turning back at 0 and 1.5 rad "
        "(the thesis's target policy), or 0.05 rad the other way (the behaviour's 10%)"});
-  info.action_sets.push_back(
-      {"move", {"decrease", "increase"}, "servo 0 moves 0.05 rad down or up, stopping at 0 and 1.5 rad"});
+  info.action_sets.push_back({"move",
+                              {"decrease", "increase"},
+                              "servo 0 moves 0.05 rad down or up, stopping at 0 and 1.5 rad"});
   info.time_steps = {kTimeStep};
   info.settings.push_back({"servo1_angle",
                            {},
@@ -292,11 +293,11 @@ class Dynamixel final : public Robot {
   int qvel_[kServos] = {0, 0};
   int act_[kServos] = {0, 0};
   bool sweep_ = true;  // the action set is "sweep" (else "move")
-  int goal_ = 0;  // servo 0's goal, in steps of 0.05 rad: 0 .. kTopGoal
-  int dir_ = 1;   // the way servo 0 last moved (+1 up), pointing inwards at a limit
+  int goal_ = 0;       // servo 0's goal, in steps of 0.05 rad: 0 .. kTopGoal
+  int dir_ = 1;        // the way servo 0 last moved (+1 up), pointing inwards at a limit
   double servo1_goal_ = 0.0;
   std::array<double, kServos> temperature_ = {0.0, 0.0};  // degC, the true ones
-  std::array<double, kServos * kChannels> readings_ = {};
+  std::array<double, kServos* kChannels> readings_ = {};
   std::uint64_t physics_resets_ = 0;
 };
 

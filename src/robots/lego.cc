@@ -37,10 +37,10 @@ constexpr double kSpinSpeed = 0.121;
 // than long ones, which is how a 250 ms turn gives about 15 degrees when a
 // 450 ms one gives 40.
 constexpr double kDeadTime = 0.05;  // s
-constexpr double kSpinUp = 0.15;   // s, first-order time constant of a starting motor
-constexpr double kBrake = 0.03;    // s, of a braking one
-constexpr double kSettle = 0.05;   // s of braking after each command, before a reading
-constexpr double kScanTurn = 0.25; // s: the reading procedure's turns (section 4)
+constexpr double kSpinUp = 0.15;    // s, first-order time constant of a starting motor
+constexpr double kBrake = 0.03;     // s, of a braking one
+constexpr double kSettle = 0.05;    // s of braking after each command, before a reading
+constexpr double kScanTurn = 0.25;  // s: the reading procedure's turns (section 4)
 constexpr double kWheelRadius = 0.0216;
 // Each motor command's speed is off by a factor 1 + N(0, kMotorNoise):
 // "imprecise motor movements, battery charge" (section 4).
@@ -62,8 +62,8 @@ constexpr double kMotorNoise = 0.05;
 constexpr double kLampPower = 0.296;
 constexpr double kNearField = 0.289;  // m
 constexpr double kAcceptance = 15.0 * M_PI / 180.0;
-constexpr double kLampRadius = 0.04;  // m: half the lamp's face
-constexpr double kBackground = 11.0;  // the background's mean
+constexpr double kLampRadius = 0.04;      // m: half the lamp's face
+constexpr double kBackground = 11.0;      // the background's mean
 constexpr double kBackgroundSwing = 3.0;  // brightest facing the lamp's wall
 // Reading noise: sd = kNoiseBase + kNoisePerLevel * level, then rounded to a
 // whole reading, as the RCX reports: 2.1 at 22.5 and 4.0 at 60. Figure 2
@@ -101,7 +101,7 @@ constexpr double kWheelSpeeds[][2] = {
     {kForwardSpeed, kForwardSpeed},  // both motors forward
     {0.0, kArcSpeed},                // right forward, left stopped: left and a little forward
     {kArcSpeed, 0.0},
-    {-kSpinSpeed, kSpinSpeed},       // right forward, left backward: turn left on the spot
+    {-kSpinSpeed, kSpinSpeed},  // right forward, left backward: turn left on the spot
     {kSpinSpeed, -kSpinSpeed},
 };
 
@@ -238,9 +238,8 @@ class Lego final : public Robot {
   }
 
   std::vector<std::pair<std::string, std::uint64_t>> counters() const override {
-    return {{"manual_resets", manual_resets_},
-            {"goals", goals_},
-            {"physics_resets", physics_resets_}};
+    return {
+        {"manual_resets", manual_resets_}, {"goals", goals_}, {"physics_resets", physics_resets_}};
   }
 
   void picture(int width, int height, std::vector<std::uint8_t>& rgb) const override {
@@ -414,9 +413,8 @@ class Lego final : public Robot {
     double e = 0.0;
     const double cos_beta = -to_lamp[0] / dist;  // the lamp shines along +x
     if (cos_beta > 0.0 && !occluded(p, to_lamp, dist)) {
-      const double cos_alpha =
-          std::clamp((axis[0] * to_lamp[0] + axis[1] * to_lamp[1] + axis[2] * to_lamp[2]) / dist,
-                     -1.0, 1.0);
+      const double cos_alpha = std::clamp(
+          (axis[0] * to_lamp[0] + axis[1] * to_lamp[1] + axis[2] * to_lamp[2]) / dist, -1.0, 1.0);
       // The lamp's face is 8 cm across, not a point: the angle that counts is
       // the one to its nearest edge, which matters only close up.
       const double alpha = std::max(0.0, std::acos(cos_alpha) - std::atan(kLampRadius / dist));
@@ -455,7 +453,7 @@ class Lego final : public Robot {
   int robot_body_ = 0, qpos_ = 0, floor_ = 0, sensor_site_ = 0, lamp_body_ = 0;
   int bumper_[2] = {0, 0};
   int motor_[2] = {0, 0};
-  std::vector<bool> robot_geom_;            // (ngeom): the geom is part of the robot
+  std::vector<bool> robot_geom_;                // (ngeom): the geom is part of the robot
   std::array<double, 3> lamp_pos_ = {0, 0, 0};  // where the light comes from
   std::array<double, 3> start_ = {kStartX, kStartY, kStartHeading};  // x, y, heading
   bool random_start_ = false;

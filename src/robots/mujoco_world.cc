@@ -64,8 +64,8 @@ Result<int> MujocoWorld::id(mjtObj type, std::string_view name) const {
   const std::string n(name);
   const int i = mj_name2id(m_, type, n.c_str());
   if (i < 0)
-    return Status::NotFound(fmt::format("src/robots/models/{}: no {} named \"{}\"", file_,
-                                        mju_type2Str(type), n));
+    return Status::NotFound(
+        fmt::format("src/robots/models/{}: no {} named \"{}\"", file_, mju_type2Str(type), n));
   return i;
 }
 
@@ -107,7 +107,8 @@ void raycast_image(const MujocoWorld& world, const RayCamera& cam, int width, in
   const mjModel* m = world.m();
   const mjData* d = world.d();
   mjtByte groups[mjNGROUP];
-  for (int g = 0; g < mjNGROUP; ++g) groups[g] = (g == MujocoWorld::kRobotGroup && !see_robot) ? 0 : 1;
+  for (int g = 0; g < mjNGROUP; ++g)
+    groups[g] = (g == MujocoWorld::kRobotGroup && !see_robot) ? 0 : 1;
   const double tan_half = std::tan(cam.fovy_degrees * M_PI / 360.0);
   const double aspect = static_cast<double>(width) / height;
   // Columns of the camera frame: right (x), up (y), back (z).
@@ -127,7 +128,7 @@ void raycast_image(const MujocoWorld& world, const RayCamera& cam, int width, in
         continue;
       }
       const float* c = m->geom_matid[geom] >= 0 ? m->mat_rgba + 4 * m->geom_matid[geom]
-                                                 : m->geom_rgba + 4 * geom;
+                                                : m->geom_rgba + 4 * geom;
       // Lambert-like shading from the surface normal, estimated from the
       // hit point's offset from the geom's centre (exact for spheres, and
       // for a box's faces close enough to read the picture).

@@ -22,8 +22,8 @@ Status Robot::configure(const RobotOptions& o) {
       names += (names.empty() ? "" : ", ") + info_.action_sets[i].name;
     }
     if (found == info_.action_sets.size())
-      return Status::InvalidArgument(fmt::format(
-          "{}: no action set \"{}\" (the action sets: {})", info_.name, o.action_set, names));
+      return Status::InvalidArgument(fmt::format("{}: no action set \"{}\" (the action sets: {})",
+                                                 info_.name, o.action_set, names));
     action_set_ = found;
   }
   if (o.time_step != 0.0) {
@@ -34,9 +34,9 @@ Status Robot::configure(const RobotOptions& o) {
       steps += fmt::format("{}{:g} s", steps.empty() ? "" : ", ", t);
     }
     if (!ok)
-      return Status::InvalidArgument(fmt::format(
-          "{}: a time step of {:g} s is not one of the robot's ({})", info_.name, o.time_step,
-          steps));
+      return Status::InvalidArgument(
+          fmt::format("{}: a time step of {:g} s is not one of the robot's ({})", info_.name,
+                      o.time_step, steps));
     time_step_ = o.time_step;
   }
   if (!(o.noise >= 0.0) || !std::isfinite(o.noise))
@@ -57,8 +57,8 @@ Result<double> Robot::number_setting(std::string_view name, std::string_view val
   const char* end = value.data() + value.size();
   const auto [ptr, ec] = std::from_chars(value.data(), end, x);
   if (ec != std::errc() || ptr != end || !std::isfinite(x))
-    return Status::InvalidArgument(fmt::format("{}: setting \"{}\" must be a number, got \"{}\"",
-                                               info_.name, name, value));
+    return Status::InvalidArgument(
+        fmt::format("{}: setting \"{}\" must be a number, got \"{}\"", info_.name, name, value));
   return x;
 }
 

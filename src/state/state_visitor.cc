@@ -45,8 +45,7 @@ void StateSaver::visit(std::string_view name, double& value) {
 }
 
 void StateSaver::visit(std::string_view name, std::uint64_t& value) {
-  const std::vector<std::int64_t>& copy =
-      i64_.emplace_back(1, std::bit_cast<std::int64_t>(value));
+  const std::vector<std::int64_t>& copy = i64_.emplace_back(1, std::bit_cast<std::int64_t>(value));
   writer_->add_i64(section(name), copy);
 }
 

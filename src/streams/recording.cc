@@ -12,8 +12,10 @@ namespace horde {
 
 std::string sidecar_path(const std::string& log_path) {
   std::filesystem::path p(log_path);
-  if (p.has_extension()) p.replace_extension(".json");
-  else p += ".json";
+  if (p.has_extension())
+    p.replace_extension(".json");
+  else
+    p += ".json";
   return p.string();
 }
 
@@ -41,23 +43,25 @@ Result<std::optional<LogSidecar>> read_sidecar(const std::string& path) {
     }
     return Status::Ok();
   };
-  for (Status s : {field("robot", sc.robot), field("source", sc.source),
-                   field("actions", sc.actions), field("time_step", sc.time_step),
-                   field("seed", sc.seed), field("rows", sc.rows),
-                   field("horde_file", sc.horde_file)})
+  for (Status s :
+       {field("robot", sc.robot), field("source", sc.source), field("actions", sc.actions),
+        field("time_step", sc.time_step), field("seed", sc.seed), field("rows", sc.rows),
+        field("horde_file", sc.horde_file)})
     if (!s.ok()) return s;
   if (j.contains("sensors") && !j["sensors"].is_array())
-    return Status::Corruption(fmt::format("{}: field \"sensors\" has the wrong type ({})", path,
-                                          j["sensors"].dump()));
+    return Status::Corruption(
+        fmt::format("{}: field \"sensors\" has the wrong type ({})", path, j["sensors"].dump()));
   if (j.contains("sensors"))
     for (const auto& s : j["sensors"]) {
-      if (s.is_string()) sc.sensors.push_back(s.get<std::string>());
+      if (s.is_string())
+        sc.sensors.push_back(s.get<std::string>());
       else if (s.is_object() && s.contains("name") && s["name"].is_string())
         sc.sensors.push_back(s["name"].get<std::string>());
       else
-        return Status::Corruption(fmt::format("{}: \"sensors\" holds {}, expected a name or "
-                                              "{{\"name\": ...}}",
-                                              path, s.dump()));
+        return Status::Corruption(
+            fmt::format("{}: \"sensors\" holds {}, expected a name or "
+                        "{{\"name\": ...}}",
+                        path, s.dump()));
     }
   return std::optional<LogSidecar>(std::move(sc));
 }

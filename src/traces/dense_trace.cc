@@ -60,8 +60,8 @@ void DenseTrace::visit_state(StateVisitor& v, std::string_view name) {
   v.visit(section, values);
   if (!v.loading() || !v.ok()) return;
   if (values.size() != z_.size()) {
-    v.fail(section, fmt::format("{} values, but the trace has {} features", values.size(),
-                                z_.size()));
+    v.fail(section,
+           fmt::format("{} values, but the trace has {} features", values.size(), z_.size()));
     return;
   }
   assign(values);

@@ -65,15 +65,13 @@ void SparseTrace::add(SparseView x, double c) {
 void SparseTrace::enforce_cap() {
   const std::size_t keep = options_.max_entries;
   // Move the `keep` entries of largest magnitude to the front.
-  std::nth_element(entries_.begin(), entries_.begin() + static_cast<std::ptrdiff_t>(keep),
-                   entries_.end(), [](const Entry& a, const Entry& b) {
-                     return std::fabs(a.value) > std::fabs(b.value);
-                   });
+  std::nth_element(
+      entries_.begin(), entries_.begin() + static_cast<std::ptrdiff_t>(keep), entries_.end(),
+      [](const Entry& a, const Entry& b) { return std::fabs(a.value) > std::fabs(b.value); });
   for (std::size_t k = keep; k < entries_.size(); ++k) slot_[entries_[k].index] = -1;
   evicted_ += entries_.size() - keep;
   entries_.resize(keep);
-  for (std::size_t k = 0; k < keep; ++k)
-    slot_[entries_[k].index] = static_cast<std::int32_t>(k);
+  for (std::size_t k = 0; k < keep; ++k) slot_[entries_[k].index] = static_cast<std::int32_t>(k);
 }
 
 double SparseTrace::dot(SparseView x) const {
@@ -110,13 +108,13 @@ void SparseTrace::visit_state(StateVisitor& v, std::string_view name) {
   if (!v.loading() || !v.ok()) return;
   const std::string index_name = base + "/index";
   if (value.size() != index.size()) {
-    v.fail(base + "/value", fmt::format("{} values for {} trace entries", value.size(),
-                                        index.size()));
+    v.fail(base + "/value",
+           fmt::format("{} values for {} trace entries", value.size(), index.size()));
     return;
   }
   if (index.size() > options_.max_entries) {
-    v.fail(index_name, fmt::format("{} trace entries, but the trace keeps at most {}",
-                                   index.size(), options_.max_entries));
+    v.fail(index_name, fmt::format("{} trace entries, but the trace keeps at most {}", index.size(),
+                                   options_.max_entries));
     return;
   }
   for (std::size_t j = 0; j < index.size(); ++j) {

@@ -5,8 +5,8 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <system_error>
 #include <filesystem>
+#include <system_error>
 #include <utility>
 
 namespace horde {

@@ -13,14 +13,13 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <tuple>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "horde/features/feature_set.h"
 #include "horde/engine/horde.h"
+#include "horde/features/feature_set.h"
 #include "support/test_util.h"
 
 namespace horde {
@@ -64,9 +63,10 @@ TEST(NextingSpec, FullSizeHasTheStatedCounts) {
     EXPECT_EQ(d.cumulant.kind, Expression::Kind::kSignal);
     ++per_gamma[d.gamma.value];
   }
-  EXPECT_EQ(per_gamma, (std::map<double, std::size_t>{
-                           {0.0, 1000}, {0.8, 1000}, {0.9, 1000}, {0.95, 1000}, {0.975, 1000},
-                           {0.9875, 1000}}));
+  EXPECT_EQ(
+      per_gamma,
+      (std::map<double, std::size_t>{
+          {0.0, 1000}, {0.8, 1000}, {0.9, 1000}, {0.95, 1000}, {0.975, 1000}, {0.9875, 1000}}));
   const FeatureSet fs = feature_set(spec);
   EXPECT_EQ(fs.size(), kNextingFeatures);
   EXPECT_EQ(fs.size(), 6065u);
@@ -214,8 +214,8 @@ TEST(Workloads, SmallNextingRunsTheSameOnOneAndTwoThreads) {
 }
 
 TEST(Workloads, SmallScalingRunsTheSameOnOneAndTwoThreads) {
-  const HordeSpec spec = scaling_spec({.demons = 54, .policies = 2, .sensors = 30, .active = 50,
-                                       .features = 4096});
+  const HordeSpec spec =
+      scaling_spec({.demons = 54, .policies = 2, .sensors = 30, .active = 50, .features = 4096});
   std::size_t units = 0;
   const std::vector<double> one = engine_values(spec, 1, 100, &units);
   const std::vector<double> two = engine_values(spec, 2, 100);

@@ -1,17 +1,18 @@
 // `horde baird`: the log it prints is Baird's counterexample as the library
 // defines it (horde/experiments/baird.h), in the transition-log format, and
 // it demonstrates divergence when piped into `horde learn`.
+#include "horde/experiments/baird.h"
+
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-
 #include "cli/cli_test_util.h"
-#include "horde/experiments/baird.h"
 
 namespace horde::testing {
 namespace {

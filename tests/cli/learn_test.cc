@@ -2,14 +2,14 @@
 // weights compared with the library driven by hand over the same transitions,
 // and every kind of bad input refused with exit code 2 and a message naming
 // the input, the line and the field.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "cli/cli_test_util.h"
 #include "horde/learners/registry.h"

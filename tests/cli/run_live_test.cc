@@ -80,8 +80,8 @@ TEST_F(HordeRunLive, ASessionEndsCleanlyWithACheckpointAndResumes) {
   std::string out, err;
   {
     auto robot = FakeRobot::ServeTrack({.steps = 150});
-    ASSERT_EQ(RunCommand(HordeBinary() + " run " + Path("h.toml") + " --live " +
-                             robot->address() + " --checkpoint " + Path("ck") + " --quiet",
+    ASSERT_EQ(RunCommand(HordeBinary() + " run " + Path("h.toml") + " --live " + robot->address() +
+                             " --checkpoint " + Path("ck") + " --quiet",
                          &out, &err),
               0)
         << err;
@@ -95,9 +95,8 @@ TEST_F(HordeRunLive, ASessionEndsCleanlyWithACheckpointAndResumes) {
   // The robot comes back: the learning state goes on from where it was.
   {
     auto robot = FakeRobot::ServeTrack({.steps = 100, .start = 4});
-    ASSERT_EQ(RunCommand(HordeBinary() + " run " + Path("h.toml") + " --live " +
-                             robot->address() + " --resume " + Path("ck") + " --checkpoint " +
-                             Path("ck") + " --quiet",
+    ASSERT_EQ(RunCommand(HordeBinary() + " run " + Path("h.toml") + " --live " + robot->address() +
+                             " --resume " + Path("ck") + " --checkpoint " + Path("ck") + " --quiet",
                          &out, &err),
               0)
         << err;
@@ -112,14 +111,15 @@ TEST_F(HordeRunLive, ASessionEndsCleanlyWithACheckpointAndResumes) {
 
 TEST_F(HordeRunLive, MalformedLinesAreCountedAndSkippedAndADisconnectIsNotAnError) {
   FakeRobotScript script;
-  script.hello = testing::FakeHello({"position", "distance", "bump"},
-                                    {"forward", "reverse", "rest"}, 0.1);
+  script.hello =
+      testing::FakeHello({"position", "distance", "bump"}, {"forward", "reverse", "rest"}, 0.1);
   for (int k = 0; k < 20; ++k) {
     const double p = 0.05 * k;
-    script.steps.push_back(FakeRobotStep::Observation(
-        {{"t", 0.1 * (k + 1)}, {"sensors", {p, 1.0 - p, 0.0}}}));
+    script.steps.push_back(
+        FakeRobotStep::Observation({{"t", 0.1 * (k + 1)}, {"sensors", {p, 1.0 - p, 0.0}}}));
     if (k == 5) script.steps.push_back(FakeRobotStep::Raw("{not json"));
-    if (k == 9) script.steps.push_back(FakeRobotStep::Raw(R"({"type":"observation","sensors":[1]})"));
+    if (k == 9)
+      script.steps.push_back(FakeRobotStep::Raw(R"({"type":"observation","sensors":[1]})"));
   }
   script.steps.push_back(FakeRobotStep::Close());  // no goodbye: the cable is pulled
   auto robot = FakeRobot::Serve(script);
@@ -138,8 +138,8 @@ TEST_F(HordeRunLive, MalformedLinesAreCountedAndSkippedAndADisconnectIsNotAnErro
 
 TEST_F(HordeRunLive, ARobotThatIsNotThereIsNamed) {
   std::string out, err;
-  EXPECT_EQ(RunCommand(HordeBinary() + " run " + Path("h.toml") + " --live tcp://127.0.0.1:1",
-                       &out, &err),
+  EXPECT_EQ(RunCommand(HordeBinary() + " run " + Path("h.toml") + " --live tcp://127.0.0.1:1", &out,
+                       &err),
             2);
   EXPECT_NE(err.find("tcp://127.0.0.1:1"), std::string::npos) << err;
   // A robot whose sensors the horde cannot read.

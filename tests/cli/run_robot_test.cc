@@ -4,10 +4,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "support/test_util.h"
 
@@ -102,11 +101,11 @@ class HordeRunRobot : public ::testing::Test {
 
 TEST_F(HordeRunRobot, ARecordedRunReplaysBitForBit) {
   std::string out, err;
-  ASSERT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 400 --seed 9 --record " +
-                    Path("run.csv") + " --out " + Path("live.csv") + " --checkpoint " +
-                    Path("ck_live"),
-                &out, &err),
-            0)
+  ASSERT_EQ(
+      Run("run " + Path("h.toml") + " --robot critterbot --steps 400 --seed 9 --record " +
+              Path("run.csv") + " --out " + Path("live.csv") + " --checkpoint " + Path("ck_live"),
+          &out, &err),
+      0)
       << err;
   ASSERT_TRUE(std::filesystem::exists(Path("run.json")));
   const auto side = nlohmann::json::parse(Slurp(Path("run.json")));
@@ -129,10 +128,10 @@ TEST_F(HordeRunRobot, ARecordedRunReplaysBitForBit) {
   auto j = side;
   j["time_step"] = 0.5;
   std::ofstream(Path("run.json")) << j.dump();
-  ASSERT_EQ(Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " --out " +
-                    Path("replay2.csv"),
-                &out, &err),
-            0)
+  ASSERT_EQ(
+      Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " --out " + Path("replay2.csv"),
+          &out, &err),
+      0)
       << err;
   EXPECT_NE(err.find("steps every 0.5 s but"), std::string::npos) << err;
   EXPECT_EQ(Slurp(Path("replay2.csv")), live);
@@ -163,12 +162,11 @@ TEST_F(HordeRunRobot, BadRobotOptionsAreNamed) {
   EXPECT_NE(err.find("no robot \"wall-e\""), std::string::npos) << err;
   EXPECT_EQ(Run("run " + Path("h.toml") + " --robot critterbot", &out, &err), 2);
   EXPECT_NE(err.find("--steps"), std::string::npos) << err;
-  EXPECT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 10 --set floor=ice", &out,
-                &err),
-            2);
+  EXPECT_EQ(
+      Run("run " + Path("h.toml") + " --robot critterbot --steps 10 --set floor=ice", &out, &err),
+      2);
   EXPECT_NE(err.find("floor"), std::string::npos) << err;
-  EXPECT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 10 --set floor", &out,
-                &err),
+  EXPECT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 10 --set floor", &out, &err),
             2);
   EXPECT_NE(err.find("NAME=VALUE"), std::string::npos) << err;
   // Actions no action set has; a time step the robot does not take.
@@ -185,45 +183,44 @@ TEST_F(HordeRunRobot, BadRobotOptionsAreNamed) {
   // A horde file without a source.
   EXPECT_EQ(Run("run " + Path("h.toml"), &out, &err), 2);
   EXPECT_NE(err.find("--robot"), std::string::npos) << err;
-  EXPECT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --log x.csv --steps 3", &out,
-                &err),
+  EXPECT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --log x.csv --steps 3", &out, &err),
             2);
 }
 
 TEST_F(HordeRunRobot, AnOutputThatIsTheLogIsRefusedAndTheLogKept) {
   std::string out, err;
-  ASSERT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 50 --record " +
-                    Path("run.csv"),
-                &out, &err),
-            0)
+  ASSERT_EQ(
+      Run("run " + Path("h.toml") + " --robot critterbot --steps 50 --record " + Path("run.csv"),
+          &out, &err),
+      0)
       << err;
   const std::string before = Slurp(Path("run.csv"));
   for (const char* flag : {"--record", "--out", "--returns"}) {
-    EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " " + std::string(flag) + " " +
-                      Path("run.csv"),
+    EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " " + std::string(flag) +
+                      " " + Path("run.csv"),
                   &out, &err),
               2)
         << flag;
     EXPECT_NE(err.find("is both an output and the log"), std::string::npos) << err;
   }
   // Recording to run.tsv would overwrite the log's sidecar run.json.
-  EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " --record " +
-                    Path("run.tsv"),
-                &out, &err),
-            2);
+  EXPECT_EQ(
+      Run("run " + Path("h.toml") + " --log " + Path("run.csv") + " --record " + Path("run.tsv"),
+          &out, &err),
+      2);
   EXPECT_EQ(Slurp(Path("run.csv")), before);
 }
 
 TEST_F(HordeRunRobot, AResumedSimulationLearnsNothingAcrossTheRestart) {
   std::string out, err;
-  ASSERT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 100 --checkpoint " +
-                    Path("ck"),
-                &out, &err),
-            0)
+  ASSERT_EQ(
+      Run("run " + Path("h.toml") + " --robot critterbot --steps 100 --checkpoint " + Path("ck"),
+          &out, &err),
+      0)
       << err;
   EXPECT_NE(out.find("99 transitions learned"), std::string::npos) << out;
-  ASSERT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 100 --resume " +
-                    Path("ck") + " --checkpoint " + Path("ck"),
+  ASSERT_EQ(Run("run " + Path("h.toml") + " --robot critterbot --steps 100 --resume " + Path("ck") +
+                    " --checkpoint " + Path("ck"),
                 &out, &err),
             0)
       << err;
@@ -239,9 +236,9 @@ TEST_F(HordeRunRobot, TheDefaultRunWritesAReportWithPlots) {
   const std::string md = Slurp(Path("rep/report.md"));
   EXPECT_NE(md.find("1099"), std::string::npos) << md.substr(0, 600);
   EXPECT_NE(md.find("time_to_obstacle"), std::string::npos);
-  EXPECT_NE(md.find("![Prediction against the actual return](predictions.png)"),
-            std::string::npos)
-      << md.substr(0, 1500) << "\n" << err;
+  EXPECT_NE(md.find("![Prediction against the actual return](predictions.png)"), std::string::npos)
+      << md.substr(0, 1500) << "\n"
+      << err;
   for (const char* png : {"predictions.png", "group_errors.png", "final_errors.png"})
     EXPECT_GT(std::filesystem::file_size(Path(std::string("rep/") + png)), 1000u) << png;
   // Every demon's error, one row each.
@@ -268,11 +265,9 @@ TEST_F(HordeRunRobot, RobotsListsEveryRobotWithItsSensorsAndActions) {
   EXPECT_NE(out.find("wheels27"), std::string::npos) << out;
   EXPECT_NE(out.find("floor"), std::string::npos) << out;
   EXPECT_EQ(Run("robots r2d2", &out, &err), 2);
-  EXPECT_NE(err.find("the robots: critterbot, kobuki, dynamixel, lego"), std::string::npos)
-      << err;
-  ASSERT_EQ(Run("robots dynamixel --picture " + Path("d.ppm") + " --width 64 --height 48", &out,
-                &err),
-            0)
+  EXPECT_NE(err.find("the robots: critterbot, kobuki, dynamixel, lego"), std::string::npos) << err;
+  ASSERT_EQ(
+      Run("robots dynamixel --picture " + Path("d.ppm") + " --width 64 --height 48", &out, &err), 0)
       << err;
   EXPECT_EQ(std::filesystem::file_size(Path("d.ppm")), 64u * 48 * 3 + 13);
 }

@@ -5,15 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "horde/features/feature_set.h"
 #include "horde/engine/horde.h"
+#include "horde/features/feature_set.h"
 #include "horde/questions/horde_file.h"
 #include "horde/streams/sensorimotor_log.h"
 #include "support/test_util.h"
@@ -90,9 +89,8 @@ class HordeRunCli : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = std::filesystem::temp_directory_path() /
-           ("horde_run_" + std::string(::testing::UnitTest::GetInstance()
-                                           ->current_test_info()
-                                           ->name()));
+           ("horde_run_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     std::ofstream(Path("h.toml")) << kHorde;
@@ -150,10 +148,10 @@ TEST_F(HordeRunCli, CheckPrintsDemonsUnitsAndMemory) {
 TEST_F(HordeRunCli, WritesPredictionsReturnsAndASummary) {
   WriteLog("log.csv", 400);
   std::string out, err;
-  ASSERT_EQ(Run("run " + Path("h.toml") + " --log " + Path("log.csv") + " --out " +
-                    Path("pred.csv"),
-                &out, &err),
-            0)
+  ASSERT_EQ(
+      Run("run " + Path("h.toml") + " --log " + Path("log.csv") + " --out " + Path("pred.csv"),
+          &out, &err),
+      0)
       << err;
   std::ifstream pred(Path("pred.csv"));
   std::string header, line;
@@ -180,8 +178,8 @@ TEST_F(HordeRunCli, ResumeGivesTheSameStateAndPredictionsAsOneRun) {
   ASSERT_EQ(Run(base + " --out " + Path("full.csv") + " --checkpoint " + Path("full"), &out, &err),
             0)
       << err;
-  ASSERT_EQ(Run(base + " --steps 250 --out " + Path("part.csv") + " --checkpoint " +
-                    Path("part") + " --every 100",
+  ASSERT_EQ(Run(base + " --steps 250 --out " + Path("part.csv") + " --checkpoint " + Path("part") +
+                    " --every 100",
                 &out, &err),
             0)
       << err;
@@ -206,8 +204,8 @@ TEST_F(HordeRunCli, BadInputIsNamed) {
   std::string out, err;
   // A log without a sensor the horde reads.
   {
-    auto w = SensorimotorLogWriter::create(Path("nob.csv"), {"a"},
-                                           {.action_names = {"left", "right"}});
+    auto w =
+        SensorimotorLogWriter::create(Path("nob.csv"), {"a"}, {.action_names = {"left", "right"}});
     ASSERT_TRUE(w.ok());
     std::vector<double> s = {0.5};
     ASSERT_TRUE(w.value().write({.time = 1, .action = 0, .b = 0.5, .sensors = s}).ok());
@@ -216,21 +214,21 @@ TEST_F(HordeRunCli, BadInputIsNamed) {
   EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("nob.csv"), &out, &err), 2);
   EXPECT_NE(err.find("no column \"c\""), std::string::npos) << err;
   // A horde file with an error: its position.
-  std::ofstream(Path("bad.toml")) << "[clock]\nstep = 0.1\n[actions]\nnames = [\"l\"]\n[[demon]]\nname = \"x\"\ngama = 1\n";
+  std::ofstream(Path("bad.toml"))
+      << "[clock]\nstep = 0.1\n[actions]\nnames = [\"l\"]\n[[demon]]\nname = \"x\"\ngama = 1\n";
   EXPECT_EQ(Run("check " + Path("bad.toml"), &out, &err), 2);
   EXPECT_NE(err.find("bad.toml:7:"), std::string::npos) << err;
   // Unknown demon in --demons; --every without --checkpoint; a missing resume.
   WriteLog("log.csv", 10);
-  EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("log.csv") + " --demons nope", &out,
-                &err),
-            2);
+  EXPECT_EQ(
+      Run("run " + Path("h.toml") + " --log " + Path("log.csv") + " --demons nope", &out, &err), 2);
   EXPECT_NE(err.find("nope"), std::string::npos) << err;
   EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("log.csv") + " --every 5", &out, &err),
             2);
-  EXPECT_EQ(Run("run " + Path("h.toml") + " --log " + Path("log.csv") + " --resume " +
-                    Path("nowhere"),
-                &out, &err),
-            2);
+  EXPECT_EQ(
+      Run("run " + Path("h.toml") + " --log " + Path("log.csv") + " --resume " + Path("nowhere"),
+          &out, &err),
+      2);
   EXPECT_NE(err.find("nowhere"), std::string::npos) << err;
 }
 

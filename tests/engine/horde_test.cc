@@ -11,10 +11,10 @@
 #include <fstream>
 #include <limits>
 
-#include "horde/features/feature_set.h"
-#include "horde/questions/horde_file.h"
-#include "horde/learners/registry.h"
 #include "engine/horde_test_util.h"
+#include "horde/features/feature_set.h"
+#include "horde/learners/registry.h"
+#include "horde/questions/horde_file.h"
 
 namespace horde {
 namespace {
@@ -137,9 +137,14 @@ TEST(HordeEngine, MatchesALearnerDrivenByHand) {
     fs.value().compute(obs, &x_tp1);
     if (t > 0) {
       const double rho = a_prev == 0 ? 2.0 : 0.0;
-      learner.value()->update({.x_t = x_t, .x_tp1 = x_tp1, .gamma_t = t == 1 ? 0.9 : 0.9,
-                               .gamma_tp1 = 0.9, .lambda = 0.6, .rho_t = rho,
-                               .pi_t = rho * 0.5, .mu_t = 0.5},
+      learner.value()->update({.x_t = x_t,
+                               .x_tp1 = x_tp1,
+                               .gamma_t = t == 1 ? 0.9 : 0.9,
+                               .gamma_tp1 = 0.9,
+                               .lambda = 0.6,
+                               .rho_t = rho,
+                               .pi_t = rho * 0.5,
+                               .mu_t = 0.5},
                               obs[0]);
     }
     std::swap(x_t, x_tp1);
@@ -258,7 +263,7 @@ TEST(HordeEngine, MissingReadingsAreSkippedOrHeldAndNeverReachTheWeights) {
   RandomStream stream(2, 2, 1);
   for (std::size_t t = 0; t < 400; ++t) {
     std::vector<double> obs = stream.next();
-    if (t % 101 == 5) obs[0] = kNaN;                                 // skip
+    if (t % 101 == 5) obs[0] = kNaN;                                    // skip
     if (t % 13 == 3) obs[1] = std::numeric_limits<double>::infinity();  // hold
     h->observe(obs);
     if (t % 101 == 5) {

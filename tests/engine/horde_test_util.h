@@ -78,8 +78,8 @@ inline Expression Formula(const HordeSpec& s, const std::string& text,
 
 // Appends a state-value demon predicting sensor `cumulant` under `policy`.
 inline std::size_t AddDemon(HordeSpec* s, const std::string& name, const std::string& algorithm,
-                            std::size_t cumulant, double gamma, double lambda,
-                            std::size_t policy, LearnerParams params) {
+                            std::size_t cumulant, double gamma, double lambda, std::size_t policy,
+                            LearnerParams params) {
   DemonSpec d;
   d.name = name;
   d.kind = DemonSpec::Kind::kPrediction;

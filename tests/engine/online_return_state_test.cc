@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "horde/state/checkpoint.h"
 #include "horde/engine/online_return.h"
+#include "horde/state/checkpoint.h"
 #include "horde/state/state_visitor.h"
 
 namespace horde {

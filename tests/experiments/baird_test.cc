@@ -32,10 +32,14 @@ std::unique_ptr<PredictionLearner<double>> Make(const std::string& algorithm, do
 
 Transition BairdTransition(const BairdCounterexample& b, const BairdCounterexample::Step& st,
                            bool first) {
-  return Transition{.x_t = b.features(st.s), .x_tp1 = b.features(st.sp),
+  return Transition{.x_t = b.features(st.s),
+                    .x_tp1 = b.features(st.sp),
                     .gamma_t = first ? 0.0 : BairdCounterexample::kGamma,
-                    .gamma_tp1 = BairdCounterexample::kGamma, .lambda = 0.0, .rho_t = st.rho,
-                    .pi_t = st.pi, .mu_t = st.mu};
+                    .gamma_tp1 = BairdCounterexample::kGamma,
+                    .lambda = 0.0,
+                    .rho_t = st.rho,
+                    .pi_t = st.pi,
+                    .mu_t = st.mu};
 }
 
 TEST(BairdCounterexample, StartingErrorIsAbout5Point3) {
@@ -90,21 +94,21 @@ class BairdCounterexampleBounded : public ::testing::TestWithParam<const char*> 
 TEST_P(BairdCounterexampleBounded, StaysBelowStartingError) {
   if (find_learner(GetParam()) == nullptr) GTEST_SKIP() << GetParam() << " not built";
   for (std::uint64_t seed : {1, 2, 3}) {
-  auto learner = Make(GetParam(), 0.005, 0.05);
-  ASSERT_NE(learner, nullptr);
-  BairdCounterexample b(seed);
-  const auto w0 = BairdCounterexample::initial_weights();
-  const double start = BairdCounterexample::rms_value_error(w0);
-  std::vector<double> w(BairdCounterexample::kFeatures);
-  double worst = 0.0;
-  for (long t = 0; t < 50000; ++t) {
-    const auto st = b.step();
-    learner->update(BairdTransition(b, st, t == 0), 0.0);
-    learner->w().copy_demon<double>(0, w);
-    worst = std::max(worst, BairdCounterexample::rms_value_error(w));
-  }
-  EXPECT_LT(worst, start * 1.5) << GetParam() << " seed " << seed;
-  EXPECT_LT(BairdCounterexample::rms_value_error(w), start) << GetParam() << " seed " << seed;
+    auto learner = Make(GetParam(), 0.005, 0.05);
+    ASSERT_NE(learner, nullptr);
+    BairdCounterexample b(seed);
+    const auto w0 = BairdCounterexample::initial_weights();
+    const double start = BairdCounterexample::rms_value_error(w0);
+    std::vector<double> w(BairdCounterexample::kFeatures);
+    double worst = 0.0;
+    for (long t = 0; t < 50000; ++t) {
+      const auto st = b.step();
+      learner->update(BairdTransition(b, st, t == 0), 0.0);
+      learner->w().copy_demon<double>(0, w);
+      worst = std::max(worst, BairdCounterexample::rms_value_error(w));
+    }
+    EXPECT_LT(worst, start * 1.5) << GetParam() << " seed " << seed;
+    EXPECT_LT(BairdCounterexample::rms_value_error(w), start) << GetParam() << " seed " << seed;
   }
 }
 

@@ -74,7 +74,8 @@ double Error(const CollisionChain& c, const Eigen::VectorXd& w) {
 Eigen::VectorXd FixedPoint(const ChainMatrices& m, double lambda, bool emphatic) {
   const double g = CollisionChain::kGamma;
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(m.P.rows(), m.P.cols());
-  const Eigen::VectorXd weight = emphatic ? Eigen::VectorXd((I - g * m.P.transpose()).lu().solve(m.d)) : m.d;
+  const Eigen::VectorXd weight =
+      emphatic ? Eigen::VectorXd((I - g * m.P.transpose()).lu().solve(m.d)) : m.d;
   const Eigen::MatrixXd D = weight.asDiagonal();
   const Eigen::MatrixXd L = (I - g * lambda * m.P).inverse();
   const Eigen::MatrixXd A = m.X.transpose() * D * L * (I - g * m.P) * m.X;
@@ -117,8 +118,12 @@ TEST_P(CollisionLearns, ReachesSmallError) {
       const auto st = c.step();
       Transition tr{.x_t = c.features(st.s),
                     .x_tp1 = st.sp >= 0 ? c.features(st.sp) : empty.view(),
-                    .gamma_t = gamma_t, .gamma_tp1 = st.gamma_tp1, .lambda = cc.lambda,
-                    .rho_t = st.rho, .pi_t = st.pi, .mu_t = st.mu};
+                    .gamma_t = gamma_t,
+                    .gamma_tp1 = st.gamma_tp1,
+                    .lambda = cc.lambda,
+                    .rho_t = st.rho,
+                    .pi_t = st.pi,
+                    .mu_t = st.mu};
       learner->update(tr, st.r);
       gamma_t = st.gamma_tp1;
       if (t >= steps / 2) {

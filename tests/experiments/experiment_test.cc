@@ -1,10 +1,10 @@
 #include "horde/experiments/experiment.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "support/test_util.h"
 
@@ -20,10 +20,10 @@ TEST(Experiments, ListsTheEightExperimentsInThePapersOrder) {
     EXPECT_NE(e.run, nullptr) << e.name;
     EXPECT_EQ(find_experiment(e.name), &e);
   }
-  EXPECT_EQ(names, (std::vector<std::string>{
-                       "horde-time-to-obstacle", "horde-time-to-stop", "horde-spinning-control",
-                       "horde-light-seeking", "thesis-dynamixel", "thesis-collision",
-                       "thesis-time-to-align", "lego-light-seeker"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"horde-time-to-obstacle", "horde-time-to-stop",
+                                             "horde-spinning-control", "horde-light-seeking",
+                                             "thesis-dynamixel", "thesis-collision",
+                                             "thesis-time-to-align", "lego-light-seeker"}));
   EXPECT_EQ(find_experiment("nexting"), nullptr);
 }
 

@@ -1,6 +1,8 @@
 // horde-light-seeking (Sutton et al. 2011, section 5.3): the feature counts of
 // the paper on real observations, the test's start heading, and the quick
 // run's finding.
+#include "experiments/horde_light_seeking.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 #include <vector>
 
 #include "experiments/experiments.h"
-#include "experiments/horde_light_seeking.h"
 #include "horde/features/feature_set.h"
 #include "horde/questions/horde_file.h"
 #include "horde/robots/robot.h"
@@ -19,8 +20,8 @@ namespace {
 
 TEST(HordeLightSeeking, FacingAwayFromTheLampLooksFromItThroughTheCentre) {
   using experiments::heading_away_from;
-  EXPECT_NEAR(heading_away_from(0, 0, 0, -1), 90.0, 1e-12);   // a lamp due south: face north
-  EXPECT_NEAR(heading_away_from(0, 0, 1, 0), 180.0, 1e-12);   // due east: face west
+  EXPECT_NEAR(heading_away_from(0, 0, 0, -1), 90.0, 1e-12);  // a lamp due south: face north
+  EXPECT_NEAR(heading_away_from(0, 0, 1, 0), 180.0, 1e-12);  // due east: face west
   // The simulated pen's lamp at (-0.5, -1.18): atan2(1.18, 0.5).
   EXPECT_NEAR(heading_away_from(0, 0, -0.5, -1.18), 67.036, 1e-3);
 }
@@ -34,8 +35,8 @@ TEST(HordeLightSeeking, EveryObservationActivates129OfThe27675Features) {
   const FeatureSetSpec& fs = spec.feature_sets[spec.demons[0].feature_set];
   FeatureSet set = FeatureSet::create(fs.config).value();
   EXPECT_EQ(feature_set_layout(fs).value().phi_size(spec.actions.size()), 27675u);
-  auto robot = make_robot("critterbot", {.seed = 3, .time_step = 0.5, .action_set = "wheels27"})
-                   .value();
+  auto robot =
+      make_robot("critterbot", {.seed = 3, .time_step = 0.5, .action_set = "wheels27"}).value();
   std::vector<double> readings(robot->info().sensors.size());
   std::vector<double> signals(spec.signals.size(), std::nan(""));
   SparseVector x = set.make_vector();

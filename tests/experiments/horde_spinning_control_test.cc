@@ -16,8 +16,8 @@
 #include "experiments/action_values.h"
 #include "experiments/experiments.h"
 #include "experiments/spinning_control/spinning_control.h"
-#include "horde/features/feature_set.h"
 #include "horde/engine/horde.h"
+#include "horde/features/feature_set.h"
 #include "horde/questions/horde_file.h"
 #include "horde/robots/robot.h"
 

@@ -1,6 +1,8 @@
 // horde-time-to-obstacle (Horde section 5.1, figure 2): the behaviour's
 // timer, the visits to a region, and the quick experiment's finding (the
 // prediction on entering each region approaches the actual return).
+#include "experiments/horde_time_to_obstacle.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,7 +13,6 @@
 #include <vector>
 
 #include "experiments/experiments.h"
-#include "experiments/horde_time_to_obstacle.h"
 
 namespace horde::experiments {
 namespace {
@@ -46,8 +47,8 @@ TEST(HordeTimeToObstacle, RegionEntryIsTheFirstStepOfEachApproachInTheRegion) {
 TEST(HordeTimeToObstacle, QuickPredictionApproachesReturn) {
   const std::string dir = ::testing::TempDir() + "/horde_time_to_obstacle_quick";
   std::filesystem::remove_all(dir);
-  ExperimentOptions o{.quick = true, .out_dir = dir, .threads = 2, .seed = 1, .plots = false,
-                      .progress = false};
+  ExperimentOptions o{
+      .quick = true, .out_dir = dir, .threads = 2, .seed = 1, .plots = false, .progress = false};
   Result<ExperimentResult> r = run_horde_time_to_obstacle(o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const ExperimentResult& e = r.value();

@@ -1,6 +1,8 @@
 // horde-time-to-stop (Horde section 5.1, figure 3): the behaviour's timer,
 // the floor schedule, the error over a window of visits, and the quick
 // experiment's finding (the prediction follows each new surface's return).
+#include "experiments/horde_time_to_stop.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,7 +14,6 @@
 #include <vector>
 
 #include "experiments/experiments.h"
-#include "experiments/horde_time_to_stop.h"
 
 namespace horde::experiments {
 namespace {
@@ -46,15 +47,15 @@ TEST(HordeTimeToStop, WindowErrorSkipsUnknownReturns) {
   const std::vector<double> g = {9.0, 9.0, nan, 26.0, 26.0};
   EXPECT_DOUBLE_EQ(mean_abs_error(y, g, 0, 2), (9.0 + 4.0) / 2.0);
   EXPECT_DOUBLE_EQ(mean_abs_error(y, g, 1, 5), (4.0 + 0.0 + 6.0) / 3.0);  // visit 2 unknown
-  EXPECT_DOUBLE_EQ(mean_abs_error(y, g, 3, 10), 3.0);  // clipped at the end
+  EXPECT_DOUBLE_EQ(mean_abs_error(y, g, 3, 10), 3.0);                     // clipped at the end
   EXPECT_TRUE(std::isnan(mean_abs_error(y, g, 2, 3)));
 }
 
 TEST(HordeTimeToStop, QuickPredictionTracksTheSurfaceChange) {
   const std::string dir = ::testing::TempDir() + "/horde_time_to_stop_quick";
   std::filesystem::remove_all(dir);
-  ExperimentOptions o{.quick = true, .out_dir = dir, .threads = 2, .seed = 1, .plots = false,
-                      .progress = false};
+  ExperimentOptions o{
+      .quick = true, .out_dir = dir, .threads = 2, .seed = 1, .plots = false, .progress = false};
   Result<ExperimentResult> r = run_horde_time_to_stop(o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const ExperimentResult& e = r.value();

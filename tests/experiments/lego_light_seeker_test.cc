@@ -22,8 +22,8 @@ namespace {
 
 // Table 1, rows Forward, Left/forward, Right/forward, Left, Right; columns
 // Left, Middle, Right.
-const std::vector<double> kTable1 = {0.1, 0.8, 0.1, 0.6, 0.3, 0.1, 0.1, 0.3, 0.6,
-                                     0.6, 0.2, 0.2, 0.2, 0.2, 0.6};
+const std::vector<double> kTable1 = {0.1, 0.8, 0.1, 0.6, 0.3, 0.1, 0.1, 0.3,
+                                     0.6, 0.6, 0.2, 0.2, 0.2, 0.2, 0.6};
 
 TEST(LegoLightSeeker, HandCodedAgentTurnsTowardsTheBrighterSide) {
   using V = std::vector<double>;
@@ -81,8 +81,8 @@ TEST(LegoLightSeeker, ShippedHordeFileIsThePapersAgent) {
 TEST(LegoLightSeeker, QuickLearningAgentReachesTheLampAndImproves) {
   const std::string dir = ::testing::TempDir() + "/lego_light_seeker_quick";
   std::filesystem::remove_all(dir);
-  ExperimentOptions o{.quick = true, .out_dir = dir, .threads = 2, .seed = 1, .plots = false,
-                      .progress = false};
+  ExperimentOptions o{
+      .quick = true, .out_dir = dir, .threads = 2, .seed = 1, .plots = false, .progress = false};
   Result<ExperimentResult> r = run_lego_light_seeker(o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const ExperimentResult& e = r.value();

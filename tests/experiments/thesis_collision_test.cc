@@ -56,9 +56,9 @@ TEST(ThesisCollision, ReturnIsGammaToTheStepsBeforeTheFirstBump) {
   const std::vector<double> none(100, 0.0), gs(100, 0.97);
   EXPECT_DOUBLE_EQ(col::excursion_return(none, gs), 0.0);
   // A general signal: 0.5 + 0.9 * 0.25.
-  EXPECT_DOUBLE_EQ(col::excursion_return(std::vector<double>{0.5, 0.25},
-                                         std::vector<double>{0.9, 0.5}),
-                   0.5 + 0.9 * 0.25);
+  EXPECT_DOUBLE_EQ(
+      col::excursion_return(std::vector<double>{0.5, 0.25}, std::vector<double>{0.9, 0.5}),
+      0.5 + 0.9 * 0.25);
 }
 
 TEST(ThesisCollision, AbtdPsiComesFromThePoliciesProbabilities) {
@@ -98,8 +98,8 @@ TEST(ThesisCollision, HordeFileHasThePixelsOfSeed2018AndTheThesisFeatures) {
   // The 150 tile-coded inputs are the r, g, b of random_pixels(2018, 20, 15, 50).
   std::vector<std::string> want;
   for (const auto& [r, c] : col::random_pixels(2018, 20, 15, 50))
-    for (const char* ch : {"r", "g", "b"}) want.push_back("cam_" + std::to_string(r) + "_" +
-                                                          std::to_string(c) + "_" + ch);
+    for (const char* ch : {"r", "g", "b"})
+      want.push_back("cam_" + std::to_string(r) + "_" + std::to_string(c) + "_" + ch);
   ASSERT_EQ(s.feature_sets.size(), 1u);
   const FeatureSetConfig& cfg = s.feature_sets[0].config;
   ASSERT_EQ(cfg.components.size(), 1u);
@@ -231,8 +231,8 @@ TEST(ThesisCollision, QuickMsreFallsOverTraining) {
   if (kSlowBuild) GTEST_SKIP() << "the quick experiment runs in Release only";
   const std::string dir = ::testing::TempDir() + "/thesis_collision_quick";
   std::filesystem::remove_all(dir);
-  ExperimentOptions o{.quick = true, .out_dir = dir, .threads = 1, .seed = 1, .plots = false,
-                      .progress = false};
+  ExperimentOptions o{
+      .quick = true, .out_dir = dir, .threads = 1, .seed = 1, .plots = false, .progress = false};
   auto r = experiments::run_thesis_collision(o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const ExperimentResult& res = r.value();

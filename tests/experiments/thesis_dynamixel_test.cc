@@ -3,8 +3,6 @@
 // probabilities and ratios, the evaluation samples' returns, the MSRE, one
 // cell's learning curve, and the quick experiment's finding (the MSRE of each
 // learner's best setting falls over training).
-#include "experiments/dynamixel/dynamixel.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +13,7 @@
 #include <vector>
 
 #include "experiments/common.h"
+#include "experiments/dynamixel/dynamixel.h"
 #include "experiments/experiments.h"
 #include "horde/features/feature_set.h"
 
@@ -154,9 +153,9 @@ TEST(ThesisDynamixel, TruncatedReturnByHand) {
   const std::vector<double> c = {0, 0, 1, 1};
   const std::vector<double> g = {0.9, 0.9, 0, 0.9};
   EXPECT_DOUBLE_EQ(dynamixel::truncated_return(c, g), 0.81);
-  EXPECT_DOUBLE_EQ(dynamixel::truncated_return(std::vector<double>{0.5, 2.0},
-                                               std::vector<double>{0.5, 0.0}),
-                   0.5 + 0.5 * 2.0);
+  EXPECT_DOUBLE_EQ(
+      dynamixel::truncated_return(std::vector<double>{0.5, 2.0}, std::vector<double>{0.5, 0.0}),
+      0.5 + 0.5 * 2.0);
 }
 
 TEST(ThesisDynamixel, EachSampleReturnIsGammaToTheStepsBeforeTheTarget) {
@@ -186,8 +185,8 @@ TEST(ThesisDynamixel, MsreOfATinyExample) {
   samples[1].ret = 0.5;
   const std::vector<double> w = {0.25, 0.5, 1.0};
   // v = 0.75 and 1.0: ((0.75 - 1)^2 + (1 - 0.5)^2) / 2 = (0.0625 + 0.25) / 2.
-  const double m = dynamixel::msre(
-      samples, [&](SparseView x) { return x.dot(std::span<const double>(w)); });
+  const double m =
+      dynamixel::msre(samples, [&](SparseView x) { return x.dot(std::span<const double>(w)); });
   EXPECT_DOUBLE_EQ(m, 0.15625);
 }
 
@@ -245,17 +244,17 @@ TEST(ThesisDynamixel, ADivergingCellGivesNaNFromThenOn) {
   }
 }
 
-
 TEST(ThesisDynamixel, QuickMsreFallsOverTraining) {
   const std::string dir = ::testing::TempDir() + "/thesis-dynamixel-quick";
   std::filesystem::remove_all(dir);
-  auto r = run_thesis_dynamixel({.quick = true, .out_dir = dir, .threads = 1, .plots = false,
-                                 .progress = false});
+  auto r = run_thesis_dynamixel(
+      {.quick = true, .out_dir = dir, .threads = 1, .plots = false, .progress = false});
   ASSERT_TRUE(r.ok()) << r.status().message();
   const ExperimentResult& res = r.value();
   // w = 0 predicts 0 for returns of 0.9^k: its MSRE is the mean squared return.
   EXPECT_GT(res.number("msre_initial"), 0.01);
-  for (const char* l : {"td", "gtd", "gtd2", "htd", "pgtd", "pgtd2", "etd", "etdb", "abtd", "ptd"}) {
+  for (const char* l :
+       {"td", "gtd", "gtd2", "htd", "pgtd", "pgtd2", "etd", "etdb", "abtd", "ptd"}) {
     for (const char* lambda : {"lambda0", "lambda0.95"}) {
       const double first = res.number(std::string("msre_first_") + l + "_" + lambda);
       const double final = res.number(std::string("msre_final_") + l + "_" + lambda);
@@ -274,4 +273,3 @@ TEST(ThesisDynamixel, QuickMsreFallsOverTraining) {
 
 }  // namespace
 }  // namespace horde::experiments
-

@@ -48,7 +48,7 @@ TEST(ThesisTimeToAlign, TilesWrapAroundOne) {
   auto r = tta::phi_of_orientation(o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const auto& [phi, n] = r.value();
-  ASSERT_EQ(phi.size(), 16u);  // 8 orientations x 2 actions
+  ASSERT_EQ(phi.size(), 16u);                          // 8 orientations x 2 actions
   auto x = [&](std::size_t k) { return phi[2 * k]; };  // phi(s, turn_left) = x(s)
   for (std::size_t k = 0; k < 8; ++k) EXPECT_EQ(x(k).size(), 16u);
   EXPECT_EQ(as_set(x(0)), as_set(x(1)));
@@ -141,4 +141,3 @@ TEST(ThesisTimeToAlign, OptimalPolicyScoresAboutMinusThirty) {
 
 }  // namespace
 }  // namespace horde
-

@@ -3,8 +3,6 @@
 // index the saved table would have given it (full tables and collisions
 // included); a FeatureSet restored from a checkpoint file computes the same
 // x(s) as the set saved, for old and new readings, with the same diagnostics.
-#include "horde/features/feature_set.h"
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -15,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "horde/features/feature_set.h"
 #include "horde/features/tiles3.h"
 #include "horde/state/checkpoint.h"
 #include "horde/state/state_visitor.h"
@@ -194,10 +193,10 @@ TEST(FeatureSetStateTest, RestoredSetGivesTheSameIndicesForOldAndNewReadings) {
   ASSERT_GT(a.diagnostics().invalid_actions, 0u);
 
   const Checkpoint c = SaveToFile(a, "restore");
-  EXPECT_EQ(c.names(), (std::vector<std::string>{"fs/c0/iht_keys", "fs/c0/iht_lengths",
-                                                 "fs/c0/iht_overfull", "fs/c2/iht_keys",
-                                                 "fs/c2/iht_lengths", "fs/c2/iht_overfull",
-                                                 "fs/diagnostics"}));
+  EXPECT_EQ(c.names(),
+            (std::vector<std::string>{"fs/c0/iht_keys", "fs/c0/iht_lengths", "fs/c0/iht_overfull",
+                                      "fs/c2/iht_keys", "fs/c2/iht_lengths", "fs/c2/iht_overfull",
+                                      "fs/diagnostics"}));
   FeatureSet b = Make(Config());
   StateLoader loader("fs/", c);
   b.visit_state(loader);

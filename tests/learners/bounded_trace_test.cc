@@ -64,8 +64,12 @@ TEST_P(BoundedTrace, LongRunStaysCloseToDense) {
     const int sp = (s + step(rng) + 200) % 200;
     const double rho = u(rng) < 0.5 ? 0.6 : 1.4;
     const double c = std::sin(0.05 * sp);
-    Transition tr{.x_t = xs[s], .x_tp1 = xs[sp], .gamma_t = t == 0 ? 0.0 : 0.95,
-                  .gamma_tp1 = 0.95, .lambda = 0.95, .rho_t = rho};
+    Transition tr{.x_t = xs[s],
+                  .x_tp1 = xs[sp],
+                  .gamma_t = t == 0 ? 0.0 : 0.95,
+                  .gamma_tp1 = 0.95,
+                  .lambda = 0.95,
+                  .rho_t = rho};
     td_b.update(tr, c);
     td_d.update(tr, c);
     gtd_b.update(tr, c);

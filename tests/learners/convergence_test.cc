@@ -20,9 +20,9 @@ using testing::FiniteMDP;
 enum class FixedPoint { kTD, kEmphatic, kNone };
 
 struct Expectation {
-  FixedPoint at_lambda0_off;     // lambda = 0, off-policy
-  FixedPoint at_lambda_off;      // lambda = 0.6, off-policy
-  FixedPoint at_lambda_on;       // lambda = 0.6, on-policy
+  FixedPoint at_lambda0_off;  // lambda = 0, off-policy
+  FixedPoint at_lambda_off;   // lambda = 0.6, off-policy
+  FixedPoint at_lambda_on;    // lambda = 0.6, on-policy
 };
 
 // What each learner converges to. A learner missing from this table fails
@@ -61,7 +61,7 @@ struct RunResult {
 };
 
 RunResult RunLearner(const LearnerInfo& info, const FiniteMDP& m, double lambda, long steps,
-              std::uint64_t seed) {
+                     std::uint64_t seed) {
   LearnerSpec spec;
   spec.algorithm = std::string(info.name);
   spec.params.alpha = 0.004;
@@ -91,9 +91,14 @@ RunResult RunLearner(const LearnerInfo& info, const FiniteMDP& m, double lambda,
   long averaged = 0;
   for (long t = 0; t < steps; ++t) {
     const testing::SampledStep st = testing::SampleStep(m, s, rng);
-    Transition tr{.x_t = xs[st.s], .x_tp1 = xs[st.sp], .gamma_t = t == 0 ? 0.0 : m.gamma,
-                  .gamma_tp1 = m.gamma, .lambda = lambda, .rho_t = st.pi / st.mu,
-                  .pi_t = st.pi, .mu_t = st.mu};
+    Transition tr{.x_t = xs[st.s],
+                  .x_tp1 = xs[st.sp],
+                  .gamma_t = t == 0 ? 0.0 : m.gamma,
+                  .gamma_tp1 = m.gamma,
+                  .lambda = lambda,
+                  .rho_t = st.pi / st.mu,
+                  .pi_t = st.pi,
+                  .mu_t = st.mu};
     learner->update(tr, st.r);
     if (t >= steps / 2) {
       for (int j = 0; j < m.X.cols(); ++j) out.w_avg(j) += learner->w()(j, 0);
@@ -128,8 +133,8 @@ class Convergence : public ::testing::TestWithParam<Case> {};
 TEST_P(Convergence, PredictionLearnersReachTheirFixedPoint) {
   const Case c = GetParam();
   std::mt19937_64 rng(20261212);
-  const FiniteMDP m = testing::RandomMDP(/*n_states=*/6, /*n_actions=*/2, /*n_features=*/4,
-                                         c.on_policy, rng);
+  const FiniteMDP m =
+      testing::RandomMDP(/*n_states=*/6, /*n_actions=*/2, /*n_features=*/4, c.on_policy, rng);
   // The problem must be one where off-policy TD(0) is stable, so TD's fixed
   // point is a fair target for every learner: A must be positive stable.
   const Eigen::VectorXcd eig = m.A_td0().eigenvalues();

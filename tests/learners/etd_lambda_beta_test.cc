@@ -14,16 +14,16 @@
 #include "horde/learners/td_lambda.h"
 #include "horde/traces/dense_trace.h"
 #include "horde/traces/sparse_trace.h"
-#include "learners/thesis_random_steps.h"
 #include "learners/hand_steps.h"
+#include "learners/thesis_random_steps.h"
 #include "support/test_util.h"
 
 namespace horde {
 namespace {
 
 using testing::Binary;
-using testing::Real;
 using testing::ExpectW;
+using testing::Real;
 using testing::Tolerance;
 
 template <typename L>

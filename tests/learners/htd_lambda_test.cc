@@ -12,8 +12,8 @@
 #include "horde/learners/td_lambda.h"
 #include "horde/traces/dense_trace.h"
 #include "horde/traces/sparse_trace.h"
-#include "learners/thesis_random_steps.h"
 #include "learners/hand_steps.h"
+#include "learners/thesis_random_steps.h"
 #include "support/test_util.h"
 
 namespace horde {

@@ -6,8 +6,6 @@
 // so a learner that forgot to visit a piece would fail. The loader's errors
 // (missing sections, wrong sizes and types, bad trace entries) name the
 // section.
-#include "horde/state/state_visitor.h"
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -22,9 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "horde/state/checkpoint.h"
 #include "horde/learners/control_registry.h"
 #include "horde/learners/registry.h"
+#include "horde/state/checkpoint.h"
+#include "horde/state/state_visitor.h"
 #include "horde/traces/dense_trace.h"
 #include "horde/traces/sparse_trace.h"
 #include "learners/thesis_random_steps.h"
@@ -369,7 +368,8 @@ std::vector<Case> AllCases() {
   std::vector<Case> out;
   for (const LearnerInfo& info : learners())
     for (bool is_float : {false, true})
-      for (bool dense : {false, true}) out.push_back({std::string(info.name), info.control, is_float, dense});
+      for (bool dense : {false, true})
+        out.push_back({std::string(info.name), info.control, is_float, dense});
   return out;
 }
 
@@ -459,8 +459,7 @@ TEST(LearnerStateCoverageTest, EachLearnerVisitsItsDocumentedState) {
       {"etd", {"w", "z", "F", "rho_tm1"}},
       {"etdb", {"w", "z", "F", "rho_tm1"}},
       {"abtd", {"w", "z", "nu_pi_tm1"}},
-      {"ptd",
-       {"w", "z", "h_tilde", "h_scale", "h_support", "h_term_max", "renormalisations"}},
+      {"ptd", {"w", "z", "h_tilde", "h_scale", "h_support", "h_term_max", "renormalisations"}},
       {"tb", {"w", "z", "pi_tm1"}},
       {"vtrace", {"w", "z", "rho_tm1"}},
       {"totd", {"w", "e_hat", "e_is_zero", "v_old"}},
@@ -491,10 +490,10 @@ TEST(LearnerStateTdrcTest, ResumesAcrossEpochs) {
       LearnerSpec spec = SpecFor("tdrc", dense);
       spec.params.alpha_h = 0.9999;  // the scale of h decays by 1e-4 a step
       spec.params.tdrc_beta = 1.0;
-      const std::string tag = std::string("tdrc_epochs_") + (is_float ? "f" : "d") +
-                              (dense ? "dense" : "sparse");
-      const Resumed r = is_float ? ResumePrediction<float>(spec, tag, 7)
-                                 : ResumePrediction<double>(spec, tag, 7);
+      const std::string tag =
+          std::string("tdrc_epochs_") + (is_float ? "f" : "d") + (dense ? "dense" : "sparse");
+      const Resumed r =
+          is_float ? ResumePrediction<float>(spec, tag, 7) : ResumePrediction<double>(spec, tag, 7);
       ASSERT_TRUE(r.load.ok()) << r.load.message();
       EXPECT_TRUE(r.same) << r.difference;
       Result<Checkpoint> c = Checkpoint::read(TempPath(tag));
@@ -551,7 +550,8 @@ TEST(LearnerStateLoaderTest, AMissingSectionFailsNamingIt) {
     const Status s = LoadGtd(SavedGtd(std::string("missing_") + skip, skip));
     ASSERT_FALSE(s.ok()) << skip;
     EXPECT_EQ(s.code(), Status::Code::kNotFound);
-    const std::string section = std::string("'g/") + skip + (skip == std::string("z") ? "/index'" : "'");
+    const std::string section =
+        std::string("'g/") + skip + (skip == std::string("z") ? "/index'" : "'");
     EXPECT_THAT(s.message(), HasSubstr(section)) << s.message();
   }
 }
@@ -772,8 +772,7 @@ TEST(LearnerStateLoaderTest, FlagsAndPtdSupportAreChecked) {
     fresh->visit_state(loader);
     ASSERT_FALSE(loader.status().ok()) << variant;
     EXPECT_THAT(loader.status().message(), HasSubstr("'h_support'"));
-    EXPECT_THAT(loader.status().message(),
-                HasSubstr(variant == 0 ? "listed twice" : "not listed"));
+    EXPECT_THAT(loader.status().message(), HasSubstr(variant == 0 ? "listed twice" : "not listed"));
   }
 }
 
@@ -787,10 +786,9 @@ TEST(LearnerStateLoaderTest, PrefixedVisitorPrefixesEveryName) {
   ASSERT_TRUE(writer.write_atomically(TempPath("prefixed")).ok());
   Result<Checkpoint> c = Checkpoint::read(TempPath("prefixed"));
   ASSERT_TRUE(c.ok());
-  EXPECT_EQ(c.value().names(),
-            (std::vector<std::string>{"all/group7/w", "all/group7/z/index", "all/group7/z/value",
-                                      "all/group7/z/evicted", "all/group7/F",
-                                      "all/group7/rho_tm1"}));
+  EXPECT_EQ(c.value().names(), (std::vector<std::string>{
+                                   "all/group7/w", "all/group7/z/index", "all/group7/z/value",
+                                   "all/group7/z/evicted", "all/group7/F", "all/group7/rho_tm1"}));
   auto b = make_prediction_learner<double>(SpecFor("etd", false), kFeatures, 2).value();
   StateLoader loader("all/", c.value());
   PrefixedVisitor load_part("group7/", loader);

@@ -15,16 +15,16 @@
 #include "horde/learners/td_lambda.h"
 #include "horde/traces/dense_trace.h"
 #include "horde/traces/sparse_trace.h"
-#include "learners/thesis_random_steps.h"
 #include "learners/hand_steps.h"
+#include "learners/thesis_random_steps.h"
 #include "support/test_util.h"
 
 namespace horde {
 namespace {
 
 using testing::Binary;
-using testing::Real;
 using testing::ExpectWH;
+using testing::Real;
 using testing::Tolerance;
 
 template <typename L>
@@ -189,8 +189,7 @@ void RunAgainstDense(const testing::TrajectoryOptions& o, unsigned seed, int ste
 // not zero there; h_{t+1} = gamma lambda rho_t h_t must keep it (a log where
 // x_t(0) = -0.5 cancels z_{t-1}(0) = 1).
 TEST(PTDLambdaProperties, TraceEntryCancellingToZeroKeepsH) {
-  const SparseVector a = Real({{0, 1.0}}), b = Real({{1, 1.0}}),
-                     c = Real({{0, -0.5}, {1, 1.0}});
+  const SparseVector a = Real({{0, 1.0}}), b = Real({{1, 1.0}}), c = Real({{0, -0.5}, {1, 1.0}});
   const Transition steps[] = {
       {.x_t = a, .x_tp1 = b, .gamma_t = 0.0, .gamma_tp1 = 0.5, .lambda = 1.0, .rho_t = 1.0},
       {.x_t = c, .x_tp1 = b, .gamma_t = 0.5, .gamma_tp1 = 0.5, .lambda = 1.0, .rho_t = 2.0},

@@ -13,9 +13,10 @@ namespace horde {
 namespace {
 
 TEST(Registry, EveryLearnerOfThePapersIsThere) {
-  for (const char* name : {"td", "gtd", "gtd2", "htd", "pgtd", "pgtd2", "etd", "etdb", "abtd",
-                           "ptd", "tb", "vtrace", "totd", "togtd", "tdrc", "gq", "greedy-gq", "q",
-                           "watkins-q", "greedy-abq", "sarsa", "expected-sarsa"}) {
+  for (const char* name :
+       {"td",        "gtd", "gtd2",      "htd",        "pgtd",  "pgtd2",         "etd",  "etdb",
+        "abtd",      "ptd", "tb",        "vtrace",     "totd",  "togtd",         "tdrc", "gq",
+        "greedy-gq", "q",   "watkins-q", "greedy-abq", "sarsa", "expected-sarsa"}) {
     const LearnerInfo* info = find_learner(name);
     ASSERT_NE(info, nullptr) << name;
     EXPECT_EQ(info->name, name);
@@ -87,9 +88,10 @@ TEST(Registry, NamesAndAliasesAreUnique) {
 TEST(Registry, EveryPredictionLearnerIsBuiltByName) {
   for (const LearnerInfo& info : learners()) {
     if (info.control) continue;
-    LearnerSpec spec{.algorithm = std::string(info.name),
-                     .params = {.alpha = 0.1, .alpha_h = 0.01, .beta = 0.5, .zeta = 0.5,
-                                .psi0 = 1.0, .psi_max = 2.0}};
+    LearnerSpec spec{
+        .algorithm = std::string(info.name),
+        .params = {
+            .alpha = 0.1, .alpha_h = 0.01, .beta = 0.5, .zeta = 0.5, .psi0 = 1.0, .psi_max = 2.0}};
     auto d = make_prediction_learner<double>(spec, 10, 3);
     ASSERT_TRUE(d.ok()) << info.name << ": " << d.status().message();
     EXPECT_EQ(d.value()->name(), info.name);
@@ -116,13 +118,14 @@ TEST(Registry, ValidationNamesTheParameterAndTheRange) {
   spec.algorithm = "td";
   EXPECT_TRUE(validate(spec).ok());
 
-  spec = LearnerSpec{.algorithm = "abtd", .params = {.alpha = 0.1, .zeta = 0.5, .psi0 = 2.0,
-                                                     .psi_max = 1.0}};
+  spec = LearnerSpec{.algorithm = "abtd",
+                     .params = {.alpha = 0.1, .zeta = 0.5, .psi0 = 2.0, .psi_max = 1.0}};
   s = validate(spec);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("psi_max"), std::string::npos) << s.message();
 
-  spec = LearnerSpec{.algorithm = "tdrc", .params = {.alpha = 0.1, .alpha_h = 0.5, .tdrc_beta = 2.0}};
+  spec =
+      LearnerSpec{.algorithm = "tdrc", .params = {.alpha = 0.1, .alpha_h = 0.5, .tdrc_beta = 2.0}};
   s = validate(spec);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("alpha_h * tdrc_beta < 1"), std::string::npos) << s.message();
@@ -136,8 +139,7 @@ TEST(Registry, ValidationNamesTheParameterAndTheRange) {
   EXPECT_NE(s.message().find("unknown algorithm 'bogus'"), std::string::npos);
   EXPECT_NE(s.message().find("gtd"), std::string::npos) << "lists the known names";
 
-  spec = LearnerSpec{.algorithm = "td", .params = {.alpha = 0.1},
-                     .trace = {.threshold = -1.0}};
+  spec = LearnerSpec{.algorithm = "td", .params = {.alpha = 0.1}, .trace = {.threshold = -1.0}};
   EXPECT_FALSE(validate(spec).ok());
 }
 

@@ -38,30 +38,31 @@ TYPED_TEST(TDLambdaTest, FourStepsByHand) {
   const double tol = std::is_same_v<decltype(td.w()(0, 0)), float&> ? 1e-6 : 1e-12;
   const SparseVector a = Binary({0, 1}), b = Binary({1, 2}), c = Real({{0, 2.0}}), e;
 
-  td.update(Transition{.x_t = a, .x_tp1 = b, .gamma_t = 0, .gamma_tp1 = 0.9, .lambda = 0.5,
-                       .rho_t = 1},
-            1.0);
+  td.update(
+      Transition{.x_t = a, .x_tp1 = b, .gamma_t = 0, .gamma_tp1 = 0.9, .lambda = 0.5, .rho_t = 1},
+      1.0);
   EXPECT_NEAR(td.w()(0, 0), 0.1, tol);
   EXPECT_NEAR(td.w()(1, 0), 0.1, tol);
   EXPECT_NEAR(td.w()(2, 0), 0.0, tol);
 
-  td.update(Transition{.x_t = b, .x_tp1 = c, .gamma_t = 0.9, .gamma_tp1 = 0.9, .lambda = 0.5,
-                       .rho_t = 2},
-            0.0);
+  td.update(
+      Transition{.x_t = b, .x_tp1 = c, .gamma_t = 0.9, .gamma_tp1 = 0.9, .lambda = 0.5, .rho_t = 2},
+      0.0);
   EXPECT_NEAR(td.w()(0, 0), 0.1072, tol);
   EXPECT_NEAR(td.w()(1, 0), 0.1232, tol);
   EXPECT_NEAR(td.w()(2, 0), 0.016, tol);
 
-  td.update(Transition{.x_t = c, .x_tp1 = e, .gamma_t = 0.9, .gamma_tp1 = 0.0, .lambda = 0.5,
-                       .rho_t = 0.5},
-            0.5, 2.0);
+  td.update(
+      Transition{
+          .x_t = c, .x_tp1 = e, .gamma_t = 0.9, .gamma_tp1 = 0.0, .lambda = 0.5, .rho_t = 0.5},
+      0.5, 2.0);
   EXPECT_NEAR(td.w()(0, 0), 0.3820434, tol);
   EXPECT_NEAR(td.w()(1, 0), 0.2723354, tol);
   EXPECT_NEAR(td.w()(2, 0), 0.118852, tol);
 
-  td.update(Transition{.x_t = a, .x_tp1 = b, .gamma_t = 0.0, .gamma_tp1 = 0.9, .lambda = 0.5,
-                       .rho_t = 1},
-            0.0);
+  td.update(
+      Transition{.x_t = a, .x_tp1 = b, .gamma_t = 0.0, .gamma_tp1 = 0.9, .lambda = 0.5, .rho_t = 1},
+      0.0);
   EXPECT_NEAR(td.w()(0, 0), 0.351812386, tol);
   EXPECT_NEAR(td.w()(1, 0), 0.242104386, tol);
   EXPECT_NEAR(td.w()(2, 0), 0.118852, tol);
@@ -81,8 +82,11 @@ TEST(TDLambdaGroup, GroupEqualsSeparateDemons) {
     const SparseVector& xp = xs[(step + 1) % 4];
     const double C[] = {1.0, -0.5 * step, 0.25};
     const double Z[] = {0.0, 0.0, 1.0};
-    Transition t{.x_t = x, .x_tp1 = xp, .gamma_t = step % 7 == 0 ? 0.0 : 0.8,
-                 .gamma_tp1 = step % 7 == 6 ? 0.0 : 0.8, .lambda = 0.7,
+    Transition t{.x_t = x,
+                 .x_tp1 = xp,
+                 .gamma_t = step % 7 == 0 ? 0.0 : 0.8,
+                 .gamma_tp1 = step % 7 == 6 ? 0.0 : 0.8,
+                 .lambda = 0.7,
                  .rho_t = step % 3 == 0 ? 0.0 : 1.5};
     group.update(t, C, Z);
     for (int k = 0; k < 3; ++k) alone[k]->update(t, C[k], Z[k]);

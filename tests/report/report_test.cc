@@ -1,5 +1,7 @@
 #include "horde/report/report.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -7,8 +9,6 @@
 #include <limits>
 #include <sstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "support/test_util.h"
 
@@ -156,9 +156,12 @@ TEST(Report, DrawsPanelsBarsAndComparisonsAndSaysWhatWasDrawn) {
   for (const char* d : {"a", "b"})
     panels.panels.push_back(
         {.title = std::string(d) + " ({n} points)",
-         .series = {{.csv = "r.csv", .x = "step", .y = "return",
+         .series = {{.csv = "r.csv",
+                     .x = "step",
+                     .y = "return",
                      .where = {std::string("demon=") + d, "step>=100", "weight>0"},
-                     .style = "auto", .times = "weight"}},
+                     .style = "auto",
+                     .times = "weight"}},
          .xlim = {100, 299}});
   report.plot(std::move(panels));
   report.plot({.file = "bars.png",

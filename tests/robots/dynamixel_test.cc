@@ -54,8 +54,8 @@ std::vector<double> Angles(Robot& robot, std::size_t action, int n) {
   return a;
 }
 
-constexpr std::size_t kContinue = 0, kReverse = 1;    // the "sweep" set
-constexpr std::size_t kDecrease = 0, kIncrease = 1;   // the "move" set
+constexpr std::size_t kContinue = 0, kReverse = 1;   // the "sweep" set
+constexpr std::size_t kDecrease = 0, kIncrease = 1;  // the "move" set
 
 TEST(DynamixelTest, SensorsAndActionsAreNamedAsTheHordeFilesUseThem) {
   auto robot = Make();

@@ -71,11 +71,12 @@ TEST(LegoTest, SensorsAndActionsAreNamedAsThePaperHasThem) {
   ASSERT_NE(robot, nullptr);
   std::vector<std::string> names;
   for (const SensorInfo& s : robot->info().sensors) names.push_back(s.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"light_forward", "light_left", "light_right",
-                                             "touch_left", "touch_right", "at_goal",
-                                             "manual_reset"}));
-  EXPECT_EQ(robot->action_set().actions,
-            (std::vector<std::string>{"forward", "left_forward", "right_forward", "left", "right"}));
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"light_forward", "light_left", "light_right", "touch_left",
+                                      "touch_right", "at_goal", "manual_reset"}));
+  EXPECT_EQ(
+      robot->action_set().actions,
+      (std::vector<std::string>{"forward", "left_forward", "right_forward", "left", "right"}));
   EXPECT_DOUBLE_EQ(robot->time_step(), 0.45);
 }
 
@@ -123,9 +124,9 @@ TEST(LegoTest, NoiseHasFigureTwosTwoLevelsAndSpread) {
   for (const Level level : {Level{22.5, 2.125}, Level{60.0, 4.0}}) {
     // The noiseless readings are whole numbers: the step from 22 to 23 is
     // where the mean is 22.5; for 60, the middle of the distances reading 60.
-    const double x = level.mean == 60.0 ? 0.5 * (DistanceFor(*noiseless, 59.5) +
-                                                 DistanceFor(*noiseless, 60.5))
-                                        : DistanceFor(*noiseless, level.mean);
+    const double x = level.mean == 60.0
+                         ? 0.5 * (DistanceFor(*noiseless, 59.5) + DistanceFor(*noiseless, 60.5))
+                         : DistanceFor(*noiseless, level.mean);
     std::vector<double> r;
     for (std::uint64_t seed = 1; seed <= 200; ++seed)
       r.push_back(ForwardAt(*robot, x, seed));  // each start reads once before it moves
@@ -133,9 +134,10 @@ TEST(LegoTest, NoiseHasFigureTwosTwoLevelsAndSpread) {
     double var = 0.0;
     for (double v : r) var += (v - mean) * (v - mean);
     const double sd = std::sqrt(var / (r.size() - 1));
-    std::printf("[ lego     ] level %.1f, sensor %.3f m from the lamp: mean %.2f, sd %.2f, %g..%g\n",
-                level.mean, x - 0.08, mean, sd, *std::min_element(r.begin(), r.end()),
-                *std::max_element(r.begin(), r.end()));
+    std::printf(
+        "[ lego     ] level %.1f, sensor %.3f m from the lamp: mean %.2f, sd %.2f, %g..%g\n",
+        level.mean, x - 0.08, mean, sd, *std::min_element(r.begin(), r.end()),
+        *std::max_element(r.begin(), r.end()));
     EXPECT_NEAR(mean, level.mean, 3.0 * level.sd / std::sqrt(r.size()));
     EXPECT_NEAR(sd, level.sd, 0.2 * level.sd);
     for (double v : r) EXPECT_EQ(v, std::round(v));  // whole readings, as the RCX gives
@@ -343,10 +345,13 @@ TEST(LegoTest, BadOptionsAreErrors) {
   o.action_set = "drive";
   EXPECT_FALSE(make_robot("lego", o).ok());
   const Settings bad[] = {
-      {{"start_x", "far"}},    {{"start_x", "-0.2"}},  // behind the lamp
-      {{"start_x", "3.0"}},    {{"start_y", "0.99"}},  // outside the room
-      {{"start_x", "0.9"}, {"start_y", "0.7"}},        // in the bin
-      {{"start_heading", "inf"}}, {{"start", "anywhere"}},
+      {{"start_x", "far"}},
+      {{"start_x", "-0.2"}},  // behind the lamp
+      {{"start_x", "3.0"}},
+      {{"start_y", "0.99"}},                     // outside the room
+      {{"start_x", "0.9"}, {"start_y", "0.7"}},  // in the bin
+      {{"start_heading", "inf"}},
+      {{"start", "anywhere"}},
   };
   for (const Settings& s : bad) {
     o = {};

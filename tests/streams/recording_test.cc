@@ -20,8 +20,12 @@ namespace {
 class ScriptedStream final : public Stream {
  public:
   explicit ScriptedStream(std::size_t steps) : steps_(steps) {
-    info_ = {.source = "scripted", .robot = "scripted", .sensors = {"x", "y", "z"},
-             .actions = {"go", "halt", "back"}, .time_step = 0.1, .seed = 42};
+    info_ = {.source = "scripted",
+             .robot = "scripted",
+             .sensors = {"x", "y", "z"},
+             .actions = {"go", "halt", "back"},
+             .time_step = 0.1,
+             .seed = 42};
   }
   const StreamInfo& info() const override { return info_; }
   Result<bool> next(StreamStep& s) override {
@@ -111,8 +115,10 @@ TEST_F(RecordingTest, ReplayGivesTheRecordedObservationsActionsAndBBitForBit) {
     EXPECT_EQ(step.action, taken[t].first);
     EXPECT_EQ(step.b, taken[t].second);  // bit for bit
     for (std::size_t i = 0; i < 3; ++i) {
-      if (std::isnan(seen[t][i])) EXPECT_TRUE(std::isnan(s[i]));
-      else EXPECT_EQ(s[i], seen[t][i]) << "row " << t << " sensor " << i;
+      if (std::isnan(seen[t][i]))
+        EXPECT_TRUE(std::isnan(s[i]));
+      else
+        EXPECT_EQ(s[i], seen[t][i]) << "row " << t << " sensor " << i;
     }
     EXPECT_TRUE(log.value()->act(step.action, step.b).ok());
     ++t;

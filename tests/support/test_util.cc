@@ -1,10 +1,11 @@
 #include "support/test_util.h"
 
+#include <sys/wait.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
 
 namespace horde::testing {
 

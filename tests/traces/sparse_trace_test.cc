@@ -18,11 +18,11 @@ using testing::Real;
 
 TEST(SparseTrace, ScaleAddDot) {
   SparseTrace z(10, TraceOptions{.threshold = 0.0});
-  z.add(Binary({1, 4}), 2.0);       // z = 2 e1 + 2 e4
+  z.add(Binary({1, 4}), 2.0);               // z = 2 e1 + 2 e4
   z.add(Real({{4, 0.5}, {9, -1.0}}), 1.0);  // z = 2 e1 + 2.5 e4 - e9
   EXPECT_EQ(z.size(), 3u);
   EXPECT_DOUBLE_EQ(z.value(4), 2.5);
-  z.scale(0.5);                     // e1 1, e4 1.25, e9 -0.5
+  z.scale(0.5);  // e1 1, e4 1.25, e9 -0.5
   EXPECT_DOUBLE_EQ(z.value(1), 1.0);
   EXPECT_DOUBLE_EQ(z.value(9), -0.5);
   EXPECT_DOUBLE_EQ(z.dot(Real({{1, 2.0}, {9, 2.0}, {3, 7.0}})), 2.0 - 1.0);

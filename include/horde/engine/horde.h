@@ -46,27 +46,27 @@ struct HordeOptions {
 
 // One unit of work, as `horde check` describes it.
 struct UnitInfo {
-  std::string learner;                // canonical learner name
-  std::vector<std::size_t> demons;    // indices into HordeSpec::demons
+  std::string learner;              // canonical learner name
+  std::vector<std::size_t> demons;  // indices into HordeSpec::demons
   std::size_t feature_set = 0;
-  std::size_t n_features = 0;         // the weight vector's length per demon
-  std::size_t stage = 0;              // dependency stage
-  std::size_t weight_bytes = 0;       // w and h
-  std::size_t trace_bytes = 0;        // traces at their bound
-  std::size_t return_bytes = 0;       // online-return buffers
+  std::size_t n_features = 0;    // the weight vector's length per demon
+  std::size_t stage = 0;         // dependency stage
+  std::size_t weight_bytes = 0;  // w and h
+  std::size_t trace_bytes = 0;   // traces at their bound
+  std::size_t return_bytes = 0;  // online-return buffers
   bool action_values = false;
 };
 
 // Counters of the stream so far.
 struct HordeCounters {
-  std::uint64_t observations = 0;   // observe() calls
-  std::uint64_t updates = 0;        // transitions learned from
-  std::uint64_t skipped = 0;        // observations skipped for a missing signal
-  std::uint64_t held = 0;           // readings replaced by a held value
-  std::uint64_t frozen = 0;         // demons frozen for divergence
+  std::uint64_t observations = 0;  // observe() calls
+  std::uint64_t updates = 0;       // transitions learned from
+  std::uint64_t skipped = 0;       // observations skipped for a missing signal
+  std::uint64_t held = 0;          // readings replaced by a held value
+  std::uint64_t frozen = 0;        // demons frozen for divergence
   // Summed over the units (docs/horde.md, "Robustness"):
-  std::uint64_t nonfinite = 0;      // steps a unit did not learn: C, Z, gamma or lambda not finite
-  std::uint64_t clamped = 0;        // gamma or lambda values outside [0, 1], clamped
+  std::uint64_t nonfinite = 0;  // steps a unit did not learn: C, Z, gamma or lambda not finite
+  std::uint64_t clamped = 0;    // gamma or lambda values outside [0, 1], clamped
 };
 
 class Horde {

@@ -28,10 +28,10 @@ class CollisionChain {
   static constexpr double kGamma = 0.9;
 
   struct Step {
-    int s;           // S_t
-    int sp;          // S_{t+1}, or -1 when the episode ended
-    bool forward;    // A_t
-    double r;        // R_{t+1}
+    int s;         // S_t
+    int sp;        // S_{t+1}, or -1 when the episode ended
+    bool forward;  // A_t
+    double r;      // R_{t+1}
     double gamma_tp1;
     double pi, mu, rho;
   };

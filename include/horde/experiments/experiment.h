@@ -27,12 +27,12 @@
 namespace horde {
 
 struct ExperimentOptions {
-  bool quick = false;         // a few runs, short: minutes in total for all eight
-  std::string out_dir = {};   // created if missing; report.md, *.csv, *.png go here
-  std::size_t threads = 0;    // worker threads for runs and sweeps; 0 = every core
-  std::uint64_t seed = 1;     // the first run's seed; run r uses seed + r
-  bool plots = true;          // false: CSVs and report.md only, no matplotlib
-  bool progress = true;       // progress lines on stderr
+  bool quick = false;        // a few runs, short: minutes in total for all eight
+  std::string out_dir = {};  // created if missing; report.md, *.csv, *.png go here
+  std::size_t threads = 0;   // worker threads for runs and sweeps; 0 = every core
+  std::uint64_t seed = 1;    // the first run's seed; run r uses seed + r
+  bool plots = true;         // false: CSVs and report.md only, no matplotlib
+  bool progress = true;      // progress lines on stderr
 };
 
 // What an experiment measured, as named numbers: the figures docs/experiments.md

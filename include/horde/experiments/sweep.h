@@ -56,7 +56,7 @@ namespace horde {
 
 // One cell of a sweep: a learner, one value of each of its parameters, a run.
 struct SweepCell {
-  std::string learner;  // canonical algorithm name
+  std::string learner;                                      // canonical algorithm name
   std::vector<std::pair<std::string, double>> params = {};  // name, value
   std::size_t run = 0;
   std::uint64_t seed = 0;  // the sweep's seed + run
@@ -115,7 +115,7 @@ const SweepTask* find_sweep_task(std::string_view name);
 
 // A learner of a sweep file and its grid.
 struct SweepLearner {
-  std::string algorithm;  // canonical
+  std::string algorithm;                                               // canonical
   std::vector<std::pair<std::string, std::vector<double>>> grid = {};  // name, values
 };
 

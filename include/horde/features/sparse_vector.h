@@ -84,8 +84,8 @@ class SparseVector {
   std::span<const FeatureIndex> indices() const { return indices_; }
 
   SparseView view() const {
-    return SparseView{indices_, binary_ ? std::span<const double>{}
-                                        : std::span<const double>{values_}};
+    return SparseView{indices_,
+                      binary_ ? std::span<const double>{} : std::span<const double>{values_}};
   }
   operator SparseView() const { return view(); }  // NOLINT: a view is cheap
 

@@ -29,8 +29,7 @@ class StateVisitor;  // learner_state.h
 template <typename Real>
 class PredictionLearner {
  public:
-  PredictionLearner(std::size_t n_features, std::size_t n_demons)
-      : w_(n_features, n_demons) {}
+  PredictionLearner(std::size_t n_features, std::size_t n_demons) : w_(n_features, n_demons) {}
   virtual ~PredictionLearner() = default;
   PredictionLearner(const PredictionLearner&) = delete;
   PredictionLearner& operator=(const PredictionLearner&) = delete;

@@ -27,9 +27,9 @@ struct LearnerInfo {
   // The LearnerParams fields it reads, by name ("alpha", "alpha_h"), in the
   // order help and messages list them.
   std::span<const std::string_view> uses;
-  bool control;              // learns action values (ControlLearner)
-  bool has_h;                // has second weights h
-  bool needs_pi_mu;          // needs pi(A_t|S_t) and b(A_t|S_t), not only rho_t
+  bool control;      // learns action values (ControlLearner)
+  bool has_h;        // has second weights h
+  bool needs_pi_mu;  // needs pi(A_t|S_t) and b(A_t|S_t), not only rho_t
 };
 
 // Every learner, prediction first, in documentation order.
@@ -54,8 +54,8 @@ Status validate(const LearnerSpec& spec);
 // an invalid spec.
 template <typename Real>
 Result<std::unique_ptr<PredictionLearner<Real>>> make_prediction_learner(const LearnerSpec& spec,
-                                                                        std::size_t n_features,
-                                                                        std::size_t n_demons);
+                                                                         std::size_t n_features,
+                                                                         std::size_t n_demons);
 
 }  // namespace horde
 

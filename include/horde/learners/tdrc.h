@@ -97,7 +97,7 @@ class TDRC final : public PredictionLearner<Real> {
   // (n_features): the epoch row i of h_tilde was last brought up to date in.
   std::vector<std::uint32_t, HugePageAllocator<std::uint32_t>> epoch_;
   std::uint32_t epoch_now_ = 0;
-  double last_epoch_scale_ = 1.0;  // s when the previous epoch ended
+  double last_epoch_scale_ = 1.0;                             // s when the previous epoch ended
   std::vector<double> v_t_, v_tp1_, delta_, zh_, hx_, coef_;  // (n_demons) scratch
 };
 

@@ -209,18 +209,18 @@ struct DemonSpec {
 
 // Engine-wide settings ([engine] in the file).
 struct EngineSpec {
-  bool double_precision = false;       // weights as double; float by default
-  double divergence_threshold = 1e6;   // |w| above this (or not finite) freezes a demon
-  double return_epsilon = 1e-3;        // a return closes once the gamma product < this
+  bool double_precision = false;      // weights as double; float by default
+  double divergence_threshold = 1e6;  // |w| above this (or not finite) freezes a demon
+  double return_epsilon = 1e-3;       // a return closes once the gamma product < this
   // The longest window of an online return when gamma is not a constant < 1;
   // 0 turns the online check off for such demons.
   std::size_t return_horizon = 10000;
-  bool online_returns = true;          // compute and report returns at all
+  bool online_returns = true;  // compute and report returns at all
 };
 
 struct HordeSpec {
-  std::string file = {};        // the path it was read from ("" when built in code)
-  double time_step = 0.1;       // seconds per step ([clock] step)
+  std::string file = {};   // the path it was read from ("" when built in code)
+  double time_step = 0.1;  // seconds per step ([clock] step)
   std::vector<SignalSpec> signals = {};
   std::vector<std::string> actions = {};
   std::vector<FeatureSetSpec> feature_sets = {};

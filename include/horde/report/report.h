@@ -55,11 +55,11 @@ class Table {
 
 // One line (or set of points) of a plot, read from a CSV of the report.
 struct PlotSeries {
-  std::string csv;             // a file name written with write_csv()
-  std::string x;               // column of x
-  std::string y;               // column of y
-  std::string label = {};      // legend; default: y (or the split value)
-  std::string yerr = {};       // column of a +- band (standard error), optional
+  std::string csv;         // a file name written with write_csv()
+  std::string x;           // column of x
+  std::string y;           // column of y
+  std::string label = {};  // legend; default: y (or the split value)
+  std::string yerr = {};   // column of a +- band (standard error), optional
   // Keeps only rows where every condition holds: "column=value" (numbers
   // compared as numbers, else as text), "column!=value", and for numbers
   // "column>value", ">=", "<", "<=": {"lambda=0", "learner=gtd", "step>=2400"}.

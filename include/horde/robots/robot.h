@@ -34,9 +34,9 @@ namespace horde {
 
 // One sensor channel, as docs/robots.md lists it.
 struct SensorInfo {
-  std::string name;         // as horde files name it: "ir0", "light2", "rot_vel"
-  std::string unit;         // "reading 0-255", "rad/s", "m/s^2", "degC", ...
-  double min = 0.0;         // the range the reading is clipped to
+  std::string name;  // as horde files name it: "ir0", "light2", "rot_vel"
+  std::string unit;  // "reading 0-255", "rad/s", "m/s^2", "degC", ...
+  double min = 0.0;  // the range the reading is clipped to
   double max = 0.0;
   double noise = 0.0;       // standard deviation of its noise at noise = 1, in `unit`
   std::string description;  // one line: where it is, what it senses

@@ -42,21 +42,21 @@ struct StreamInfo {
 // One observation. The caller owns `sensors` and sizes it once; next()
 // overwrites it and the scalars without allocating.
 struct StreamStep {
-  double time = 0.0;             // seconds
-  std::span<double> sensors;     // (n_sensors) NaN for a missing reading
-  bool has_action = false;       // whether the source chose A_t itself
-  std::size_t action = 0;        // A_t, when has_action
-  double b = 1.0;                // b(A_t|S_t), when has_action
+  double time = 0.0;          // seconds
+  std::span<double> sensors;  // (n_sensors) NaN for a missing reading
+  bool has_action = false;    // whether the source chose A_t itself
+  std::size_t action = 0;     // A_t, when has_action
+  double b = 1.0;             // b(A_t|S_t), when has_action
 };
 
 // Health counters of a stream (a live robot's especially).
 struct StreamCounters {
-  std::uint64_t observations = 0;      // next() calls that gave one
-  std::uint64_t malformed = 0;         // input lines skipped as malformed
-  std::uint64_t missed_deadlines = 0;  // actions sent later than one time step after
-                                       // their observation arrived
-  std::uint64_t late_observations = 0; // observations more than 1.5 time steps after
-                                       // the one before
+  std::uint64_t observations = 0;       // next() calls that gave one
+  std::uint64_t malformed = 0;          // input lines skipped as malformed
+  std::uint64_t missed_deadlines = 0;   // actions sent later than one time step after
+                                        // their observation arrived
+  std::uint64_t late_observations = 0;  // observations more than 1.5 time steps after
+                                        // the one before
 };
 
 class Stream {

@@ -30,11 +30,17 @@ class HugePageAllocator {
   template <typename U>
   HugePageAllocator(const HugePageAllocator<U>&) noexcept {}  // NOLINT: rebinding
 
-  T* allocate(std::size_t n) { return static_cast<T*>(internal::huge_page_allocate(n * sizeof(T))); }
-  void deallocate(T* p, std::size_t n) noexcept { internal::huge_page_deallocate(p, n * sizeof(T)); }
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(internal::huge_page_allocate(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    internal::huge_page_deallocate(p, n * sizeof(T));
+  }
 
   template <typename U>
-  bool operator==(const HugePageAllocator<U>&) const noexcept { return true; }
+  bool operator==(const HugePageAllocator<U>&) const noexcept {
+    return true;
+  }
 };
 
 }  // namespace horde
