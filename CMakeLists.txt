@@ -177,7 +177,9 @@ if(HORDE_BUILD_TESTS)
     endif()
     set(target horde_${dir}_tests)
     add_executable(${target} ${sources})
-    target_compile_options(${target} PRIVATE ${HORDE_WARNINGS})
+    # -O1 for the test code in Release: it compiles up to a third faster than
+    # -O3, and the time tests take is spent in the layers, which stay at -O3.
+    target_compile_options(${target} PRIVATE ${HORDE_WARNINGS} $<$<CONFIG:Release>:-O1>)
     target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src
                                                  ${PROJECT_SOURCE_DIR}/tests)
     set(libs)

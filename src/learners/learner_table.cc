@@ -170,9 +170,13 @@ constexpr LearnerRow kLearners[] = {
      one_step_control<ExpectedSarsa>()},
 };
 
-// Every row has the factories of its kind and only those, and the
-// prediction learners come first.
-constexpr bool rows_are_consistent() {
+}  // namespace
+
+std::span<const LearnerRow> learner_table() { return kLearners; }
+
+// (Checked by a test, not a static_assert: under -fsanitize=undefined g++ 12
+// does not fold comparisons of function addresses with nullptr.)
+bool learner_table_is_consistent() {
   bool control_seen = false;
   for (const LearnerRow& r : kLearners) {
     const bool is_prediction =
@@ -184,11 +188,6 @@ constexpr bool rows_are_consistent() {
   }
   return true;
 }
-static_assert(rows_are_consistent(), "a learner row's factories do not match its kind or place");
-
-}  // namespace
-
-std::span<const LearnerRow> learner_table() { return kLearners; }
 
 const LearnerRow* learner_row(std::string_view name) {
   for (const LearnerRow& r : kLearners)

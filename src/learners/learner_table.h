@@ -63,6 +63,10 @@ struct LearnerRow {
 // Every learner, prediction first, in documentation order (the order of
 // horde::learners(), `horde learn --help` and horde.learners() in Python).
 std::span<const LearnerRow> learner_table();
+
+// Whether every row has the factories of its kind and only those, and the
+// prediction learners come first.
+bool learner_table_is_consistent();
 // The row of the learner with this canonical name, or nullptr.
 const LearnerRow* learner_row(std::string_view name);
 

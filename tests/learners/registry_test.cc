@@ -9,6 +9,8 @@
 #include <string_view>
 #include <vector>
 
+#include "learners/learner_table.h"
+
 namespace horde {
 namespace {
 
@@ -149,6 +151,10 @@ TEST(Registry, ControlLearnersAreNotPredictionLearners) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("control learner"), std::string::npos);
 }
+
+// Every row of the learner table has the factories of its kind and only
+// those, and the prediction learners come first.
+TEST(Registry, TheLearnerTableIsConsistent) { EXPECT_TRUE(learner_table_is_consistent()); }
 
 }  // namespace
 }  // namespace horde
