@@ -16,7 +16,8 @@ namespace horde {
 namespace {
 
 std::string ExamplePath(const std::string& name) {
-  return std::string(HORDE_SOURCE_DIR) + "/examples/hordes/" + name;
+  std::filesystem::path p(HORDE_SOURCE_DIR);
+  return (p / "examples" / "hordes" / name).string();
 }
 
 HordeSpec LoadExample(const std::string& name) {
