@@ -140,7 +140,9 @@ target_link_libraries(horde_benchlib PUBLIC fmt::fmt
 # ---- the command-line tool ---------------------------------------------------
 file(GLOB HORDE_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cc)
 add_executable(horde ${HORDE_CLI_SOURCES})
-target_compile_options(horde PRIVATE ${HORDE_WARNINGS})
+# -O1: the command's own code parses flags and prints (its speed is in the
+# layers, at -O3); -O1 compiles it a third faster.
+target_compile_options(horde PRIVATE ${HORDE_WARNINGS} $<$<CONFIG:Release>:-O1>)
 target_include_directories(horde PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(horde PRIVATE horde_experiments horde_benchlib horde_run horde_engine
                                     horde_streams horde_robots horde_report horde_questions
@@ -198,9 +200,13 @@ if(HORDE_BUILD_TESTS)
     else()
       target_precompile_headers(${target} REUSE_FROM horde_state_tests)
     endif()
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
-                         PROPERTIES ENVIRONMENT "HORDE_BINARY=$<TARGET_FILE:horde>"
-                                    LABELS ${dir})
+    # ctest runs the Release build's tests; the sanitizer build's are run by
+    # shards (scripts/test.sh), so listing them for ctest would only cost time.
+    if(NOT HORDE_SANITIZE)
+      gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
+                           PROPERTIES ENVIRONMENT "HORDE_BINARY=$<TARGET_FILE:horde>"
+                                      LABELS ${dir})
+    endif()
     set(HORDE_TEST_BINARIES ${HORDE_TEST_BINARIES} ${target} PARENT_SCOPE)
   endfunction()
   horde_layer_tests(state state util)

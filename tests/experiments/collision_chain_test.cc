@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <Eigen/QR>
 #include <cmath>
 
 #include "horde/learners/registry.h"

@@ -4,7 +4,8 @@
 // the run (Polyak averaging) so a constant step size can be used.
 #include <gtest/gtest.h>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <map>
 #include <string>

@@ -1,5 +1,7 @@
 #include "support/mdp.h"
 
+#include <Eigen/LU>
+
 namespace horde::testing {
 
 Eigen::MatrixXd FiniteMDP::P_policy(const Eigen::MatrixXd& policy) const {

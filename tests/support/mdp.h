@@ -4,7 +4,7 @@
 #ifndef HORDE_TESTS_SUPPORT_MDP_H_
 #define HORDE_TESTS_SUPPORT_MDP_H_
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <random>
 #include <vector>
 
