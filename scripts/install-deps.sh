@@ -10,6 +10,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libmujoco-dev libqhull-dev libgl-dev libopengl-dev
   pybind11-dev python3-dev python3-numpy python3-matplotlib python3-pytest
+  python3-venv python3-pip python3-setuptools jupyter-nbconvert python3-ipykernel
+  python3-rosbag python3-std-msgs python3-geometry-msgs
   libopenmpi-dev openmpi-bin libcpp-httplib-dev
 )
 

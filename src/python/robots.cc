@@ -185,6 +185,16 @@ class RewardFormula {
 constexpr const char* kGoalSensor = "at_goal";
 constexpr std::size_t kNoGoal = static_cast<std::size_t>(-1);
 
+// Env.snapshot(): the robot's whole state and the episode's place in it.
+// The spaces' samplers are not in it: rollouts from one snapshot under a
+// random policy draw different actions.
+struct EnvSnapshot {
+  RobotSnapshot robot;
+  std::uint64_t seed = 1;
+  std::uint64_t episodes = 0;
+  std::uint64_t steps = 0;
+};
+
 class PyEnv {
  public:
   PyEnv(const std::string& name, py::handle seed, py::handle action_set, py::handle time_step,
@@ -290,6 +300,21 @@ class PyEnv {
                         robot_->action_set().name, names.size(),
                         questions_internal::name_list(names)));
     return static_cast<std::size_t>(i);
+  }
+
+  EnvSnapshot snapshot() const {
+    busy_.check_idle();
+    return {robot_->snapshot(), seed_, episodes_, steps_};
+  }
+
+  py::tuple restore(const EnvSnapshot& s) {
+    BusyScope busy(busy_);
+    if (Status st = robot_->restore(s.robot); !st.ok()) raise_status(st);
+    seed_ = s.seed;
+    episodes_ = s.episodes;
+    steps_ = s.steps;
+    py::array obs = observe();
+    return py::make_tuple(obs, info());
   }
 
   void set(const std::string& name, py::handle value) {
@@ -418,6 +443,30 @@ void add_robots(py::module_& m) {
         return fmt::format("Box({} sensors, float64)", s.names().size());
       });
 
+  py::class_<EnvSnapshot>(m, "EnvSnapshot",
+                          R"(The whole state of an Env's robot, from Env.snapshot().
+
+Give it to Env.restore() of the same env, or of an env made with the same
+robot, action set, time step, noise and camera, as often as needed: stepping
+from there repeats, bit for bit, what stepping from where it was taken gave.
+Copies (copy.copy) share the saved state, which never changes.)")
+      .def_property_readonly(
+          "time", [](const EnvSnapshot& s) { return s.robot.time(); },
+          "Simulated seconds since the episode's reset, when it was taken.")
+      .def_property_readonly(
+          "steps", [](const EnvSnapshot& s) { return s.steps; }, "Steps since the reset.")
+      .def_property_readonly(
+          "seed", [](const EnvSnapshot& s) { return s.seed; }, "The episode's seed.")
+      .def_property_readonly(
+          "robot", [](const EnvSnapshot& s) { return s.robot.configuration(); },
+          "The robot and configuration it fits, in words.")
+      .def("__copy__", [](const EnvSnapshot& s) { return s; })
+      .def("__deepcopy__", [](const EnvSnapshot& s, py::handle) { return s; })
+      .def("__repr__", [](const EnvSnapshot& s) {
+        return fmt::format("horde.EnvSnapshot({}, step {}, time {:g} s)", s.robot.configuration(),
+                           s.steps, s.robot.time());
+      });
+
   py::class_<PyEnv>(m, "Env", R"(A simulated robot as an environment with the gymnasium conventions.
 
 Made by horde.make_env(). reset(seed=None) -> (obs, info); step(action) ->
@@ -463,6 +512,12 @@ end); truncated is True from step max_steps of an episode on.)")
                                d["render_modes"] = py::make_tuple("rgb_array");
                                return d;
                              })
+      .def("snapshot", &PyEnv::snapshot,
+           "The robot's whole state (MuJoCo's, the robot's own, its noise generator's) and the "
+           "step count: an EnvSnapshot for restore().")
+      .def("restore", &PyEnv::restore, py::arg("snapshot"),
+           "Puts the robot back where snapshot() was taken and returns (obs, info) there. "
+           "ValueError, the env unchanged, for a snapshot of another robot or configuration.")
       .def("set", &PyEnv::set, py::arg("name"), py::arg("value"),
            "Changes a setting at run time (env.info['settings'] lists them).")
       .def("counters", &PyEnv::counters, "Event counts since construction (physics resets, ...).")

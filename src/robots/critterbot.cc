@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cassert>
 #include <charconv>
 #include <cmath>
+#include <memory>
 
 #include "robots/factories.h"
 
@@ -445,6 +447,46 @@ void Critterbot::step(std::size_t action) {
   ++steps_;
   time_ = static_cast<double>(steps_) * time_step();
   sense();
+}
+
+// Everything Critterbot::step() reads besides the model: the settings (the
+// floor among them), the wheels and motors, the counters and the health
+// check's warning count.
+struct Critterbot::State final : RobotState {
+  MujocoState mujoco;
+  Noise noise;
+  Floor floor;
+  double start_x, start_y, start_heading_deg;
+  std::array<double, kWheels> wheel_vel, motor_i, motor_temp;
+  std::uint64_t steps, physics_resets;
+  int warnings_seen;
+  std::vector<double> readings;
+};
+
+std::shared_ptr<const RobotState> Critterbot::save() const {
+  auto s = std::make_shared<State>();
+  s->mujoco = world_->save();
+  s->noise = noise_;
+  s->floor = floor_;
+  s->start_x = start_x_, s->start_y = start_y_, s->start_heading_deg = start_heading_deg_;
+  s->wheel_vel = wheel_vel_, s->motor_i = motor_i_, s->motor_temp = motor_temp_;
+  s->steps = steps_, s->physics_resets = physics_resets_;
+  s->warnings_seen = warnings_seen_;
+  s->readings = readings_;
+  return s;
+}
+
+void Critterbot::load(const RobotState& state) {
+  assert(dynamic_cast<const State*>(&state) != nullptr);
+  const auto& s = static_cast<const State&>(state);
+  world_->load(s.mujoco);
+  noise_ = s.noise;
+  floor_ = s.floor;
+  start_x_ = s.start_x, start_y_ = s.start_y, start_heading_deg_ = s.start_heading_deg;
+  wheel_vel_ = s.wheel_vel, motor_i_ = s.motor_i, motor_temp_ = s.motor_temp;
+  steps_ = s.steps, physics_resets_ = s.physics_resets;
+  warnings_seen_ = s.warnings_seen;
+  readings_ = s.readings;
 }
 
 void Critterbot::world_point(const Site& s, double out[3]) const {

@@ -63,6 +63,9 @@ class Critterbot final : public Robot {
   };
 
   explicit Critterbot(std::unique_ptr<MujocoWorld> world);
+  struct State;  // what snapshot() saves (critterbot.cc)
+  std::shared_ptr<const RobotState> save() const override;
+  void load(const RobotState& state) override;
   Status bind();          // reads sites and ids from the model
   void build_commands();  // for the configured action set
   void physics_step(const Command& c);

@@ -11,6 +11,7 @@
 #include <cassert>
 #include <charconv>
 #include <cmath>
+#include <memory>
 #include <string>
 #include <system_error>
 
@@ -192,6 +193,43 @@ class Dynamixel final : public Robot {
  private:
   explicit Dynamixel(std::unique_ptr<MujocoWorld> world)
       : Robot(dynamixel_info()), world_(std::move(world)) {}
+
+  // Everything step() reads besides the model: the sweep's goal and
+  // direction, servo 1's setting, the temperatures and the counter.
+  struct State final : RobotState {
+    MujocoState mujoco;
+    Noise noise;
+    bool sweep;
+    int goal, dir;
+    double servo1_goal;
+    std::array<double, kServos> temperature;
+    std::array<double, kServos * kChannels> readings;
+    std::uint64_t physics_resets;
+  };
+
+  std::shared_ptr<const RobotState> save() const override {
+    auto s = std::make_shared<State>();
+    s->mujoco = world_->save();
+    s->noise = noise_;
+    s->sweep = sweep_, s->goal = goal_, s->dir = dir_;
+    s->servo1_goal = servo1_goal_;
+    s->temperature = temperature_;
+    s->readings = readings_;
+    s->physics_resets = physics_resets_;
+    return s;
+  }
+
+  void load(const RobotState& state) override {
+    assert(dynamic_cast<const State*>(&state) != nullptr);
+    const auto& s = static_cast<const State&>(state);
+    world_->load(s.mujoco);
+    noise_ = s.noise;
+    sweep_ = s.sweep, goal_ = s.goal, dir_ = s.dir;
+    servo1_goal_ = s.servo1_goal;
+    temperature_ = s.temperature;
+    readings_ = s.readings;
+    physics_resets_ = s.physics_resets;
+  }
 
   Status bind() {
     const char* joints[kServos] = {"servo0", "servo1"};

@@ -12,6 +12,7 @@
 #include <cassert>
 #include <charconv>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <string>
 #include <tuple>
@@ -466,6 +467,55 @@ void Kobuki::picture(int width, int height, std::vector<std::uint8_t>& rgb) cons
 Kobuki::Pose Kobuki::pose() const {
   const mjData* d = world_->d();
   return {d->qpos[qx_], d->qpos[qy_], d->qpos[qyaw_]};
+}
+
+// Everything Kobuki::step() reads besides the model: the settings, this
+// episode's draws and the filters' histories.
+struct Kobuki::State final : RobotState {
+  MujocoState mujoco;
+  Noise noise;
+  double start_x, start_y, start_heading_deg, slide_per_rev, gyro_drift;
+  double drift_sign, drift_factor, slide_dir[2];
+  double heading_error;
+  std::array<bool, 2> bump;
+  std::array<std::array<std::uint8_t, kIrHistory>, kReceivers> ir;
+  int ir_next;
+  std::uint64_t physics_resets;
+  std::vector<double> readings;
+};
+
+std::shared_ptr<const RobotState> Kobuki::save() const {
+  auto s = std::make_shared<State>();
+  s->mujoco = world_->save();
+  s->noise = noise_;
+  s->start_x = start_x_, s->start_y = start_y_, s->start_heading_deg = start_heading_deg_;
+  s->slide_per_rev = slide_per_rev_, s->gyro_drift = gyro_drift_;
+  s->drift_sign = drift_sign_, s->drift_factor = drift_factor_;
+  s->slide_dir[0] = slide_dir_[0], s->slide_dir[1] = slide_dir_[1];
+  s->heading_error = heading_error_;
+  s->bump = bump_;
+  s->ir = ir_;
+  s->ir_next = ir_next_;
+  s->physics_resets = physics_resets_;
+  s->readings = readings_;
+  return s;
+}
+
+void Kobuki::load(const RobotState& state) {
+  assert(dynamic_cast<const State*>(&state) != nullptr);
+  const auto& s = static_cast<const State&>(state);
+  world_->load(s.mujoco);
+  noise_ = s.noise;
+  start_x_ = s.start_x, start_y_ = s.start_y, start_heading_deg_ = s.start_heading_deg;
+  slide_per_rev_ = s.slide_per_rev, gyro_drift_ = s.gyro_drift;
+  drift_sign_ = s.drift_sign, drift_factor_ = s.drift_factor;
+  slide_dir_[0] = s.slide_dir[0], slide_dir_[1] = s.slide_dir[1];
+  heading_error_ = s.heading_error;
+  bump_ = s.bump;
+  ir_ = s.ir;
+  ir_next_ = s.ir_next;
+  physics_resets_ = s.physics_resets;
+  readings_ = s.readings;
 }
 
 Result<std::unique_ptr<Robot>> make_kobuki(const RobotOptions& options) {

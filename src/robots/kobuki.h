@@ -61,6 +61,9 @@ class Kobuki final : public Robot {
   static constexpr int kIrHistory = 10;  // samples ORed into one reading (0.2 s at 50 Hz)
 
   Kobuki(RobotInfo info, std::unique_ptr<MujocoWorld> world, int cam_w, int cam_h);
+  struct State;  // what snapshot() saves (kobuki.cc)
+  std::shared_ptr<const RobotState> save() const override;
+  void load(const RobotState& state) override;
   Status find_ids();
 
   void place_at_start();                  // the start pose, at rest

@@ -12,6 +12,7 @@
 #include <cassert>
 #include <charconv>
 #include <cmath>
+#include <memory>
 #include <string>
 #include <system_error>
 
@@ -252,6 +253,45 @@ class Lego final : public Robot {
  private:
   explicit Lego(std::unique_ptr<MujocoWorld> world)
       : Robot(lego_info()), world_(std::move(world)) {}
+
+  // Everything step() reads besides the model: the start settings, the
+  // motors' speeds, the contacts noted, the experimenter's pending reset and
+  // the counters.
+  struct State final : RobotState {
+    MujocoState mujoco;
+    Noise noise;
+    std::array<double, 3> start;
+    bool random_start;
+    std::array<double, 2> speed;
+    std::array<bool, 2> touched;
+    bool hit, restart_pending;
+    std::array<double, kSensors> readings;
+    std::uint64_t manual_resets, goals, physics_resets;
+  };
+
+  std::shared_ptr<const RobotState> save() const override {
+    auto s = std::make_shared<State>();
+    s->mujoco = world_->save();
+    s->noise = noise_;
+    s->start = start_, s->random_start = random_start_;
+    s->speed = speed_, s->touched = touched_;
+    s->hit = hit_, s->restart_pending = restart_pending_;
+    s->readings = readings_;
+    s->manual_resets = manual_resets_, s->goals = goals_, s->physics_resets = physics_resets_;
+    return s;
+  }
+
+  void load(const RobotState& state) override {
+    assert(dynamic_cast<const State*>(&state) != nullptr);
+    const auto& s = static_cast<const State&>(state);
+    world_->load(s.mujoco);
+    noise_ = s.noise;
+    start_ = s.start, random_start_ = s.random_start;
+    speed_ = s.speed, touched_ = s.touched;
+    hit_ = s.hit, restart_pending_ = s.restart_pending;
+    readings_ = s.readings;
+    manual_resets_ = s.manual_resets, goals_ = s.goals, physics_resets_ = s.physics_resets;
+  }
 
   Status bind() {
     const mjModel* m = world_->m();

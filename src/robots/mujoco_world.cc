@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <mutex>
@@ -27,6 +29,29 @@ void install_handlers() {
     mju_user_warning = on_mujoco_warning;
   });
 }
+
+// The mjData arrays of MujocoState, with their lengths. The solver's warm
+// start and the sensor data are last: load() writes them again after
+// mj_forward.
+struct Field {
+  mjtNum* data;
+  int size;
+};
+std::array<Field, 12> state_fields(const mjModel* m, mjData* d) {
+  return {{{&d->time, 1},
+           {d->qpos, m->nq},
+           {d->qvel, m->nv},
+           {d->act, m->na},
+           {d->ctrl, m->nu},
+           {d->qfrc_applied, m->nv},
+           {d->xfrc_applied, 6 * m->nbody},
+           {d->mocap_pos, 3 * m->nmocap},
+           {d->mocap_quat, 4 * m->nmocap},
+           {d->userdata, m->nuserdata},
+           {d->qacc_warmstart, m->nv},
+           {d->sensordata, m->nsensordata}}};
+}
+constexpr std::size_t kAfterForward = 10;  // state_fields from here on: again after mj_forward
 
 }  // namespace
 
@@ -72,6 +97,33 @@ Result<int> MujocoWorld::id(mjtObj type, std::string_view name) const {
 void MujocoWorld::reset() {
   mj_resetData(m_, d_);
   mj_forward(m_, d_);
+}
+
+MujocoState MujocoWorld::save() const {
+  MujocoState s;
+  const std::array<Field, 12> fields = state_fields(m_, d_);
+  std::size_t n = 0;
+  for (const Field& f : fields) n += static_cast<std::size_t>(f.size);
+  s.numbers.reserve(n);
+  for (const Field& f : fields) s.numbers.insert(s.numbers.end(), f.data, f.data + f.size);
+  std::copy_n(d_->warning, mjNWARNING, s.warning);
+  return s;
+}
+
+void MujocoWorld::load(const MujocoState& s) {
+  const std::array<Field, 12> fields = state_fields(m_, d_);
+  assert(s.numbers.size() == save().numbers.size());
+  auto put = [&](std::size_t from, std::size_t to) {
+    const mjtNum* p = s.numbers.data();
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+      if (i >= from && i < to) std::copy_n(p, fields[i].size, fields[i].data);
+      p += fields[i].size;
+    }
+  };
+  put(0, fields.size());
+  mj_forward(m_, d_);
+  put(kAfterForward, fields.size());
+  std::copy_n(s.warning, mjNWARNING, d_->warning);
 }
 
 void MujocoWorld::step(int n) {

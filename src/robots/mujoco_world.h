@@ -23,6 +23,16 @@
 
 namespace horde {
 
+// The part of mjData that the next mj_step depends on, or that a robot reads
+// between steps: MuJoCo's state (time, qpos, qvel, act), the controls and
+// applied forces, the solver's warm start, mocap and user data, the sensor
+// data and the warning counts (a robot's health check compares them). The
+// rest of mjData is computed from these by the next step.
+struct MujocoState {
+  std::vector<mjtNum> numbers;  // the fields, concatenated in MujocoWorld's order
+  mjWarningStat warning[mjNWARNING] = {};
+};
+
 class MujocoWorld {
  public:
   // Loads the embedded model `file` ("critterbot.xml"). Corruption carries
@@ -42,6 +52,13 @@ class MujocoWorld {
   void reset();
   // Advances `n` physics steps.
   void step(int n);
+  // A copy of the state (MujocoState).
+  MujocoState save() const;
+  // Puts the state back, then mj_forward brings the positions, frames and
+  // contacts in line with it (picture() and ray casts see the restored
+  // robot); the warm start, sensor data and warnings are as saved.
+  // REQUIRES: `s` was saved from a world of the same model.
+  void load(const MujocoState& s);
   // Physics steps in `seconds` (at least 1).
   int steps_in(double seconds) const;
 

@@ -66,6 +66,28 @@ Status Robot::set(std::string_view name, std::string_view /*value*/) {
   return Status::NotFound(fmt::format("{}: no setting \"{}\"", info_.name, name));
 }
 
+std::string Robot::configuration() const {
+  return fmt::format("{} ({} sensors, action set {}, {:g} s steps, noise {:g})", info_.name,
+                     info_.sensors.size(), action_set().name, time_step_, noise_);
+}
+
+RobotSnapshot Robot::snapshot() const { return RobotSnapshot(configuration(), time_, save()); }
+
+Status Robot::restore(const RobotSnapshot& snapshot) {
+  if (snapshot.empty())
+    return Status::InvalidArgument(
+        fmt::format("{}: cannot restore an empty snapshot (take one with snapshot())", info_.name));
+  const std::string mine = configuration();
+  if (snapshot.configuration() != mine)
+    return Status::InvalidArgument(
+        fmt::format("cannot restore a snapshot of a {} into a {}: a snapshot fits only the robot "
+                    "kind and configuration it was taken from",
+                    snapshot.configuration(), mine));
+  load(*snapshot.state());
+  time_ = snapshot.time();
+  return Status::Ok();
+}
+
 const std::vector<std::string>& robot_names() {
   static const std::vector<std::string> kNames = {"critterbot", "kobuki", "dynamixel", "lego"};
   return kNames;

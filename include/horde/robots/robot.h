@@ -28,6 +28,7 @@
 #include <utility>
 #include <vector>
 
+#include "horde/robots/robot_snapshot.h"
 #include "horde/util/status.h"
 
 namespace horde {
@@ -113,6 +114,18 @@ class Robot {
   // Event counts since construction: e.g. the Lego robot's manual resets.
   virtual std::vector<std::pair<std::string, std::uint64_t>> counters() const { return {}; }
 
+  // The whole state, to come back to with restore() (robot_snapshot.h).
+  // Costs a copy of the state; stepping costs nothing more for it.
+  RobotSnapshot snapshot() const;
+  // Puts the robot back in the state of `snapshot`: stepping from here gives
+  // the observations, bit for bit, that stepping from where it was taken
+  // gave. InvalidArgument, the robot unchanged, for an empty snapshot or one
+  // of another robot kind or configuration (both named).
+  Status restore(const RobotSnapshot& snapshot);
+  // What restore() requires of a snapshot: the robot kind, its sensors, action
+  // set, time step and noise, in words.
+  std::string configuration() const;
+
   // An RGB picture (row-major, top row first, 3 bytes per pixel) of the
   // robot in its arena from an overhead-oblique camera, for docs/robots.md.
   virtual void picture(int width, int height, std::vector<std::uint8_t>& rgb) const = 0;
@@ -128,6 +141,11 @@ class Robot {
   // A numeric setting's value: a finite number written in full, else
   // InvalidArgument "<robot>: setting "<name>" must be a number, got ...".
   Result<double> number_setting(std::string_view name, std::string_view value) const;
+
+  // The robot's own part of snapshot() and restore(). load() is given only a
+  // state that save() of a robot of the same configuration() made.
+  virtual std::shared_ptr<const RobotState> save() const = 0;
+  virtual void load(const RobotState& state) = 0;
 
   // The noise scale of the options (0 = noiseless): multiply SensorInfo::noise.
   double noise_scale() const { return noise_; }
