@@ -225,6 +225,18 @@ if(HORDE_BUILD_TESTS)
   horde_layer_tests(bench benchlib engine questions learners features util)
   horde_layer_tests(cli experiments run engine streams robots report questions learners traces
                     features state util)
+  # The fuzz targets (tests/fuzz/, docs/robustness.md): a short run of each
+  # in the suite, and horde_fuzz TARGET --seconds S --seed N for long runs.
+  horde_layer_tests(fuzz engine streams robots questions learners traces features state util)
+  target_sources(horde_fuzz_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_targets.cc)
+  add_executable(horde_fuzz ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_main.cc
+                            ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_targets.cc)
+  target_compile_options(horde_fuzz PRIVATE ${HORDE_WARNINGS})
+  target_include_directories(horde_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
+  target_compile_definitions(horde_fuzz PRIVATE HORDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(horde_fuzz PRIVATE horde_engine horde_streams horde_robots horde_questions
+                                           horde_learners horde_traces horde_features horde_state
+                                           horde_util)
   foreach(t IN LISTS HORDE_TEST_BINARIES)
     add_dependencies(${t} horde)
   endforeach()

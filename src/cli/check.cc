@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -25,13 +26,19 @@ const char* kind_name(const DemonSpec& d) {
   return d.values == DemonSpec::Values::kAction ? "prediction (q)" : "prediction (v)";
 }
 
-int run_check(const std::string& path) {
+struct CheckFlags {
+  std::string path;
+  std::uint64_t memory_limit = 0;  // bytes; 0: the memory available
+};
+
+int run_check(const CheckFlags& flags) {
+  const std::string& path = flags.path;
   auto spec = load_horde_file(path);
   if (!spec.ok()) {
     print_error("check", spec.status().message());
     return exit_code_for(spec.status());
   }
-  auto horde = Horde::create(spec.value());
+  auto horde = Horde::create(spec.value(), {.memory_limit = flags.memory_limit});
   if (!horde.ok()) {
     print_error("check", horde.status().message());
     return exit_code_for(horde.status());
@@ -50,18 +57,28 @@ int run_check(const std::string& path) {
     std::cout << fmt::format("  {:<24} {:>10} features, {:>6} active at most\n", f.name,
                              set.value().size(), set.value().max_active());
   }
+  // Listing 10^6 demons one a line took an eighth of checking them; past
+  // kMaxListed, the rest are counted.
+  constexpr std::size_t kMaxListed = 10000;
   std::cout << "\ndemons\n";
-  for (const DemonSpec& d : s.demons) {
+  for (std::size_t k = 0; k < s.demons.size() && k < kMaxListed; ++k) {
+    const DemonSpec& d = s.demons[k];
     const std::string policy = d.policy == kNone ? "greedy (own)" : s.policies[d.policy].name;
     std::cout << fmt::format("  {:<28} {:<15} {:<10} policy {:<16} features {}\n", d.name,
                              kind_name(d), d.learner.algorithm, policy,
                              s.feature_sets[d.feature_set].name);
   }
+  if (s.demons.size() > kMaxListed)
+    std::cout << fmt::format("  ... and {} more demons\n", s.demons.size() - kMaxListed);
   std::cout << "\nunits (demons in a unit share one trace and are updated together)\n";
   std::size_t w = 0, t = 0, r = 0;
   const auto units = h.units();
   for (std::size_t u = 0; u < units.size(); ++u) {
     const UnitInfo& i = units[u];
+    w += i.weight_bytes;
+    t += i.trace_bytes;
+    r += i.return_bytes;
+    if (u >= kMaxListed) continue;
     std::string names;
     for (std::size_t k = 0; k < i.demons.size() && k < 3; ++k)
       names += (k ? ", " : "") + s.demons[i.demons[k]].name;
@@ -71,10 +88,9 @@ int run_check(const std::string& path) {
         "weights {:>10}  trace {:>10}  returns {:>10}  [{}]\n",
         u, i.stage, i.learner, i.demons.size(), i.n_features, bytes(i.weight_bytes),
         bytes(i.trace_bytes), bytes(i.return_bytes), names);
-    w += i.weight_bytes;
-    t += i.trace_bytes;
-    r += i.return_bytes;
   }
+  if (units.size() > kMaxListed)
+    std::cout << fmt::format("  ... and {} more units\n", units.size() - kMaxListed);
   std::cout << fmt::format(
       "\nmemory: weights {}, traces {} (at their bound), online returns {}; "
       "total {}\n",
@@ -85,12 +101,16 @@ int run_check(const std::string& path) {
 }  // namespace
 
 Subcommand add_check_command(CLI::App& app) {
-  auto path = std::make_shared<std::string>();
+  auto flags = std::make_shared<CheckFlags>();
   CLI::App* cmd = app.add_subcommand("check",
                                      "validate a horde file and show its demons, "
                                      "units and memory");
-  cmd->add_option("hordefile", *path, "the horde file (docs/horde-file.md)")->required();
-  return {cmd, [path] { return run_check(*path); }};
+  cmd->add_option("hordefile", flags->path, "the horde file (docs/horde-file.md)")->required();
+  cmd->add_option("--memory-limit", flags->memory_limit,
+                  "refuse a horde whose weights, traces and online returns need more than this "
+                  "(bytes, or with a unit: 512MB, 64GB; default: the memory available now)")
+      ->transform(CLI::AsSizeValue(false));
+  return {cmd, [flags] { return run_check(*flags); }};
 }
 
 }  // namespace horde::cli

@@ -263,6 +263,42 @@ Status check_memory(std::size_t n_features, const LearnerInfo& info, const Trace
       n_features, needed / (1 << 30), physical / (1 << 30)));
 }
 
+// The most features `learn` infers from a log's largest index; a count above
+// it must be given with --features. 2^24 features are 128 MiB of double
+// weights; a log of a few lines naming feature 134,217,727 would otherwise
+// allocate gigabytes for two features (docs/robustness.md).
+constexpr std::size_t kMaxInferredFeatures = std::size_t{1} << 24;
+
+// Refuses an inferred feature count above kMaxInferredFeatures, naming the
+// line of the largest index and how many distinct features the log names.
+Status check_inferred_features(const TransitionLog& log, std::string_view input) {
+  if (log.extent() <= kMaxInferredFeatures) return Status::Ok();
+  std::size_t line = 0;
+  std::string_view field;
+  std::vector<FeatureIndex> seen;
+  for (std::size_t t = 0; t < log.size(); ++t) {
+    const LoggedStep& s = log.step(t);
+    for (const auto& [name, v] :
+         {std::pair<std::string_view, const LoggedVector*>{"x", &s.x}, {"xp", &s.xp}})
+      for (FeatureIndex i : log.view(*v).indices) {
+        seen.push_back(i);
+        if (static_cast<std::size_t>(i) + 1 == log.extent() && line == 0) {
+          line = s.line;
+          field = name;
+        }
+      }
+  }
+  std::sort(seen.begin(), seen.end());
+  const auto distinct =
+      static_cast<std::size_t>(std::unique(seen.begin(), seen.end()) - seen.begin());
+  return Status::InvalidArgument(fmt::format(
+      "{}:{}: field \"{}\": feature index {} would make {} features (one more than the largest "
+      "index), more than {} without --features, for {} distinct features in the log; pass "
+      "--features {} to learn with that many, or number the features densely",
+      input, line, field, log.extent() - 1, log.extent(), kMaxInferredFeatures, distinct,
+      log.extent()));
+}
+
 int run_learn(const LearnFlags& f) {
   auto fail = [](const Status& s) {
     print_error(kCommand, s.message());
@@ -315,6 +351,8 @@ int run_learn(const LearnFlags& f) {
   if (!read.ok()) return fail(read.status());
   const TransitionLog& log = read.value();
 
+  if (options.n_features == 0)
+    if (Status s = check_inferred_features(log, input.value()->name()); !s.ok()) return fail(s);
   std::size_t n_features = options.n_features != 0 ? options.n_features : log.extent();
   if (n_features == 0)
     return fail(Status::InvalidArgument(fmt::format(

@@ -10,10 +10,12 @@
 #include "horde/engine/horde.h"
 #include "horde/questions/horde_file.h"
 #include "horde/run/observers.h"
+#include "horde/run/run_outputs.h"
 #include "horde/run/run_report.h"
 #include "horde/run/runner.h"
 #include "horde/run/shipped.h"
 #include "horde/run/sources.h"
+#include "horde/run/stop_signals.h"
 #include "horde/run/summary.h"
 
 namespace horde::cli {
@@ -26,8 +28,8 @@ struct RunFlags {
   double noise = 1.0;
   std::vector<std::string> settings, demons, plot;
   std::string out, returns, record, report, checkpoint, resume;
-  std::size_t every = 0, threads = 1, steps = 0;  // steps 0: the whole log
-  double progress = 2.0;                          // seconds between progress lines
+  std::size_t every = 0, threads = 1, steps = 0, out_every = 1, rotate_mb = 0;  // steps 0: all
+  double progress = 2.0;  // seconds between progress lines
   bool quiet = false;
 };
 
@@ -36,12 +38,10 @@ constexpr std::size_t kDefaultSteps = 30000;
 const std::vector<std::string> kDefaultPlots = {"time_to_obstacle", "time_to_stop", "ir0_in_8",
                                                 "light0_in_32"};
 
-std::string in_dir(const std::string& dir, const char* name) {
-  return (std::filesystem::path(dir) / name).string();
-}
-
-int fail(const Status& s) {
+// `saved`: where the learning state was saved before the failure, if it was.
+int fail(const Status& s, const std::string& saved = "") {
   print_error("run", s.message());
+  if (!saved.empty()) std::cerr << "horde run: the learning state was saved to " << saved << "\n";
   return exit_code_for(s);
 }
 
@@ -49,7 +49,6 @@ int run(RunFlags f) {
   auto usage = [](const std::string& m) { return print_error("run", m), kExitUsage; };
   const bool default_run = f.hordefile.empty();
   const int n_sources = !f.log.empty() + !f.robot.empty() + !f.live.empty();
-  if (n_sources > 1) return usage("give one source: --log, --robot or --live");
   if (f.every > 0 && f.checkpoint.empty()) return usage("--every needs --checkpoint DIR");
   if (default_run) {
     if (n_sources == 0) f.robot = "critterbot";
@@ -64,11 +63,14 @@ int run(RunFlags f) {
   }
   if (!f.robot.empty() && f.steps == 0)
     return usage("--robot needs --steps N (a simulator never ends by itself)");
-  const bool out_given = !f.out.empty();
-  if (!f.report.empty() && f.out.empty()) f.out = in_dir(f.report, "predictions.csv");
-  if (!f.report.empty() && f.returns.empty()) f.returns = in_dir(f.report, "returns.csv");
-  if (!f.out.empty() && f.returns.empty()) f.returns = f.out + ".returns.csv";
-  if (Status s = check_outputs_spare_log(f.log, {f.out, f.returns}, f.record); !s.ok())
+  RunOutputOptions outputs{.predictions = f.out,
+                           .returns = f.returns,
+                           .report = f.report,
+                           .every = f.out_every,
+                           .rotate_bytes = std::uint64_t{f.rotate_mb} * 1000000};
+  default_output_paths(outputs);
+  if (Status s = check_outputs_spare_log(f.log, {outputs.predictions, outputs.returns}, f.record);
+      !s.ok())
     return fail(s);
 
   auto spec = default_run ? load_shipped_horde() : load_horde_file(f.hordefile);
@@ -76,24 +78,27 @@ int run(RunFlags f) {
   auto made = Horde::create(spec.value(), {.threads = f.threads});
   if (!made.ok()) return fail(made.status());
   Horde& horde = *made.value();
-  auto chosen = select_demons(horde.spec(), f.demons, "--demons");
+  auto chosen =
+      select_run_demons(horde.spec(), f.demons, f.plot, !f.report.empty(),
+                        default_run && f.plot == kDefaultPlots, f.demons.empty() && f.out.empty());
   if (!chosen.ok()) return fail(chosen.status());
-  std::vector<std::size_t> demons = chosen.value();
-  std::vector<std::string> plotted;
-  if (!f.report.empty()) {
-    auto p = plotted_demons(horde.spec(), f.plot, default_run && f.plot == kDefaultPlots);
-    if (!p.ok()) return fail(p.status());
-    plotted = p.value();
-    demons = report_demons(horde.spec(), demons, plotted, f.demons.empty() && !out_given);
-  }
+  outputs.demons = chosen.value().written;
+  outputs.plotted = chosen.value().plotted;
+  if (!f.quiet)
+    outputs.progress =
+        ProgressOptions{.interval_s = f.progress,
+                        .end_known = f.steps > 0 && (!f.robot.empty() || default_run),
+                        .live = !f.live.empty()};
 
+  if (Status s = install_stop_signals(); !s.ok()) return fail(s);  // SIGINT, SIGTERM, SIGHUP
   RunnerOptions options{.steps = f.steps,
                         .seed = f.seed,
                         .checkpoint_dir = f.checkpoint,
                         .checkpoint_every = f.every,
                         .resume_dir = f.resume,
                         .replay = !f.log.empty(),
-                        .record = f.record};
+                        .record = f.record,
+                        .stop = &stop_flag()};
   if (!f.quiet)
     options.warn = [](const std::string& m) { std::cerr << "horde run: " << m << "\n"; };
   auto runner_made = Runner::create(horde, std::move(options));
@@ -112,52 +117,27 @@ int run(RunFlags f) {
   if (!source.ok()) return fail(source.status());
   Stream& stream = *source.value();
 
-  PredictionCsv predictions(f.out, demons);
-  ReturnsCsv returns(f.returns, demons);
-  ReportCollector collector;
-  ProgressLine progress({.interval_s = f.progress,
-                         .end_known = f.steps > 0 && (!f.robot.empty() || default_run),
-                         .live = !f.live.empty()});
-  if (!f.out.empty()) runner.add_observer(&predictions);
-  if (!f.returns.empty()) runner.add_observer(&returns);
-  if (!f.report.empty()) runner.add_observer(&collector);
-  if (!f.quiet) runner.add_observer(&progress);
+  RunOutputs run_outputs(outputs);
+  run_outputs.attach(runner);
   Result<RunSummary> result = runner.run(stream);
-  if (!result.ok()) {
-    const int code = fail(result.status());
-    if (!runner.last_summary().checkpoint.empty())
-      std::cerr << "horde run: the learning state was saved to " << runner.checkpoint_path()
-                << "\n";
-    return code;
-  }
+  if (!result.ok()) return fail(result.status(), runner.last_summary().checkpoint);
   const RunSummary& s = result.value();
-  if (!f.live.empty() && s.ended_by_stream && !f.quiet)
-    std::cerr << fmt::format("horde run: the robot ended the session after {} steps{}\n",
-                             s.learned_rows,
-                             f.checkpoint.empty() ? ""
-                                                  : "; the state is saved: resume with "
-                                                    "--resume " +
-                                                        f.checkpoint);
+  if (const std::string e = end_text(s, f.checkpoint, !f.live.empty());
+      !e.empty() && (s.stop_signal != 0 || !f.quiet))
+    std::cerr << "horde run: " << e << "\n";
   // With --live stdio, stdout is the robot's channel: the summary goes to stderr.
   std::ostream& out = f.live == "stdio" ? std::cerr : std::cout;
   out << summary_text(horde, stream.info(), s,
-                      {.threads = f.threads, .live = !f.live.empty(), .demons = demons});
-  if (!f.report.empty()) {
-    const std::uint64_t seed = f.log.empty() && f.live.empty() ? f.seed : stream.info().seed;
-    auto r =
-        write_report({.dir = f.report,
-                      .title = fmt::format("horde run: {} demons on {}, {} steps", horde.n_demons(),
-                                           stream.info().source, s.counters.observations),
-                      .returns_csv = f.returns,
-                      .last_step = returns.last_step(),
-                      .plotted = plotted,
-                      .run_json = run_json(horde, stream.info(), s, seed, f.threads)},
-                     horde, collector.groups());
-    if (!r.ok()) return fail(r.status());
-    if (!r.value().empty()) std::cerr << "horde run: " << r.value() << "\n";
-    out << "report: " << in_dir(f.report, "report.md") << "\n";
-  }
+                      {.threads = f.threads, .live = !f.live.empty(), .demons = outputs.demons});
+  const bool simulated = f.log.empty() && f.live.empty();
+  auto r = run_outputs.write_report(horde, stream.info(), s,
+                                    simulated ? f.seed : stream.info().seed, f.threads);
+  if (!r.ok()) return fail(r.status());
+  if (!r.value().empty()) std::cerr << "horde run: " << r.value() << "\n";
+  if (!f.report.empty())
+    out << "report: " << (std::filesystem::path(f.report) / "report.md").string() << "\n";
   std::cerr << frozen_text(horde, "horde run");
+  if (s.stop_signal > 0) return stop_exit_code(s.stop_signal);
   return horde.counters().frozen > 0 ? kExitDiverged : kExitOk;
 }
 
@@ -185,6 +165,10 @@ Subcommand add_run_command(CLI::App& app) {
   cmd->add_option("--out", f->out,
                   "write each step's predictions of the chosen demons here (CSV); the returns "
                   "go to OUT.returns.csv unless --returns is given");
+  cmd->add_option("--out-every", f->out_every, "write only every Nth step's predictions to --out")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--rotate-mb", f->rotate_mb,
+                  "start OUT.1.csv, OUT.2.csv, ... every M MB of --out");
   cmd->add_option("--returns", f->returns, "write each completed online return here (CSV)");
   cmd->add_option("--demons", f->demons, "the demons to write (default: those with output = true)")
       ->delimiter(',');

@@ -3,8 +3,11 @@
 // the contract and docs/architecture.md for the data path.
 #include "horde/engine/horde.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <functional>
 #include <numeric>
 #include <sstream>
@@ -14,12 +17,14 @@
 
 #include "engine/stage_pool.h"
 #include "engine/units.h"
+#include "horde/engine/finite_state.h"
 #include "horde/features/action_features.h"
 #include "horde/features/feature_set.h"
 #include "horde/features/state_action_features.h"
 #include "horde/questions/compiled_expression.h"
 #include "horde/state/checkpoint.h"
 #include "horde/state/state_visitor.h"
+#include "horde/traces/sparse_trace.h"
 
 namespace horde {
 namespace {
@@ -112,6 +117,7 @@ struct Horde::Impl {
   int cur = 0;                // which buffer of each slot holds S_t
   std::vector<double> pi[2];  // (n_policies x n_actions), double-buffered like features
   std::vector<std::vector<CompiledExpression>> policy_weights;  // kFormula policies
+  std::vector<PolicyChecks> policy_checks;                      // (n_policies)
   std::vector<double> values, predictions;                      // (n_demons)
   std::vector<std::unique_ptr<Unit>> units;
   std::vector<std::size_t> action_units;                        // units of action-value demons
@@ -125,7 +131,9 @@ struct Horde::Impl {
   double b = 1.0;
   ReturnStats empty_stats;
 
-  Status build();
+  // check_memory: refuse (before allocating the units) a horde whose learning
+  // state would exceed options.memory_limit.
+  Status build(bool check_memory = false);
   void compute_features();
   void restack_current() {
     for (FeatureSlot& s : features)
@@ -134,23 +142,97 @@ struct Horde::Impl {
   void compute_policies();
   void gap();
   // The counters the units keep, summed into `counters`.
+  // O(units + policies) per step.
   void sum_unit_counters() {
-    counters.frozen = counters.nonfinite = counters.clamped = 0;
+    HordeCounters& c = counters;
+    c.frozen = c.nonfinite = c.clamped = 0;
+    c.nonfinite_cumulant = c.nonfinite_terminal = c.nonfinite_gamma = c.nonfinite_lambda = 0;
+    c.clamped_gamma = c.clamped_lambda = c.invalid_policy = 0;
     for (const auto& u : units) {
-      counters.frozen += u->n_frozen();
-      counters.nonfinite += u->counters().nonfinite;
-      counters.clamped += u->counters().clamped;
+      c.frozen += u->n_frozen();
+      c.nonfinite += u->counters().nonfinite;
+      c.clamped += u->counters().clamped;
+      const UnitChecks& k = u->checks();
+      const std::uint64_t n = u->demons().size();
+      c.nonfinite_cumulant += k.total_cumulant;
+      c.nonfinite_terminal += k.total_terminal;
+      c.nonfinite_gamma += n * k.nonfinite_gamma;
+      c.nonfinite_lambda += n * k.nonfinite_lambda;
+      c.clamped_gamma += n * k.clamped_gamma;
+      c.clamped_lambda += n * k.clamped_lambda;
     }
+    for (const PolicyChecks& p : policy_checks) c.invalid_policy += p.invalid();
   }
   void refresh_frame();
   // Visits all learning state; when loading, a malformed x(S_t) is reported
   // in load_error.
   void visit(StateVisitor& v, bool loading);
+  // Visits the run-time checks (units' and policies'), apart from visit() so
+  // that a checkpoint written before they were kept still loads.
+  void visit_checks(StateVisitor& v);
+  // Corruption naming the first learner section (w, h, a trace) that holds a
+  // value not finite.
+  Status check_finite();
   Status load_error;
   std::string layout() const;
 };
 
-Status Horde::Impl::build() {
+namespace {
+
+// MemAvailable of /proc/meminfo in bytes; 0 when it cannot be read.
+std::size_t available_memory() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  std::size_t kb = 0;
+  std::string unit;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") return kb * 1024;
+  return 0;
+}
+
+// As `horde check` prints sizes.
+std::string gib(double bytes) {
+  constexpr double kKiB = 1024.0, kMiB = kKiB * 1024, kGiB = kMiB * 1024;
+  if (bytes >= kGiB) return fmt::format("{:.2f} GiB", bytes / kGiB);
+  if (bytes >= kMiB) return fmt::format("{:.2f} MiB", bytes / kMiB);
+  if (bytes >= kKiB) return fmt::format("{:.1f} KiB", bytes / kKiB);
+  return fmt::format("{} B", bytes);
+}
+
+// What one unit will allocate, from its build alone (as UnitInfo counts it
+// once built), in doubles to stay exact past 2^64 for absurd specs.
+struct UnitBytes {
+  double weights = 0, traces = 0, returns = 0;
+  std::size_t horizon = 0;
+  double total() const { return weights + traces + returns; }
+};
+
+UnitBytes unit_bytes(const HordeSpec& spec, const UnitBuild& b) {
+  const DemonSpec& d = spec.demons[b.demons[0]];
+  const double n = static_cast<double>(b.n_features);
+  const double k = d.values == DemonSpec::Values::kState ? static_cast<double>(b.demons.size()) : 1;
+  const LearnerInfo* info = find_learner(d.learner.algorithm);
+  const double real = spec.engine.double_precision ? sizeof(double) : sizeof(float);
+  UnitBytes u;
+  u.weights = n * k * real * (info != nullptr && info->has_h ? 2.0 : 1.0);
+  const TraceOptions& tr = d.learner.trace;
+  u.traces = tr.kind == TraceOptions::Kind::kDense
+                 ? n * sizeof(double)
+                 : n * sizeof(std::int32_t) + std::min(static_cast<double>(tr.max_entries), n) *
+                                                  sizeof(SparseTrace::Entry);
+  const OnlineReturnSpec rs = return_spec_for(spec, d, b.demons.size());
+  if (rs.n_demons > 0) {
+    u.horizon = rs.horizon;
+    // y, a, b, w per slot (online_return.cc), and a few per demon.
+    u.returns = static_cast<double>(rs.n_demons) *
+                (static_cast<double>(rs.horizon) * 4.0 * sizeof(double) + 256.0);
+  }
+  return u;
+}
+
+}  // namespace
+
+Status Horde::Impl::build(bool check_memory) {
   const std::size_t n_demons = spec.demons.size();
   n_actions = spec.actions.size();
   values.assign(n_demons, kNaN);
@@ -189,6 +271,7 @@ Status Horde::Impl::build() {
   pi[0].assign(n_policies * n_actions, 0.0);
   pi[1].assign(n_policies * n_actions, 0.0);
   policy_weights.resize(n_policies);
+  policy_checks.assign(n_policies, PolicyChecks{});
   std::vector<std::vector<std::size_t>> policies_of_demon(n_demons);
   for (std::size_t p = 0; p < n_policies; ++p) {
     const PolicySpec& ps = spec.policies[p];
@@ -245,6 +328,44 @@ Status Horde::Impl::build() {
     ub.own_policies = policies_of_demon[d];
     ub.double_precision = spec.engine.double_precision;
     builds.push_back(std::move(ub));
+  }
+  if (check_memory) {
+    // Before any unit allocates: what they will take, against the limit.
+    double total = 0.0, weights = 0.0, traces = 0.0, returns = 0.0;
+    std::size_t worst = 0;
+    double worst_bytes = -1.0;
+    std::vector<UnitBytes> each;
+    for (std::size_t u = 0; u < builds.size(); ++u) {
+      each.push_back(unit_bytes(spec, builds[u]));
+      const UnitBytes& ub = each.back();
+      total += ub.total();
+      weights += ub.weights;
+      traces += ub.traces;
+      returns += ub.returns;
+      if (ub.total() > worst_bytes) {
+        worst_bytes = ub.total();
+        worst = u;
+      }
+    }
+    const std::size_t available = options.memory_limit != 0 ? 0 : available_memory();
+    const std::size_t limit = options.memory_limit != 0 ? options.memory_limit : available;
+    if (limit != 0 && total > static_cast<double>(limit)) {
+      const DemonSpec& d = spec.demons[builds[worst].demons[0]];
+      const UnitBytes& w = each[worst];
+      std::string why = fmt::format("{} demon(s) x {} features", builds[worst].demons.size(),
+                                    builds[worst].n_features);
+      if (w.returns > 0) why += fmt::format(", online returns over {} steps", w.horizon);
+      return Status::InvalidArgument(fmt::format(
+          "{}: demon \"{}\": the horde needs {} (weights {}, traces {}, online returns {}), more "
+          "than {}; this demon's unit needs the most, {} ({}); lower [engine] return_horizon, "
+          "the features or the demons{}",
+          d.where.str(), d.name, gib(total), gib(weights), gib(traces), gib(returns),
+          options.memory_limit != 0
+              ? fmt::format("the limit of {}", gib(static_cast<double>(limit)))
+              : fmt::format("the {} available (MemAvailable in /proc/meminfo)",
+                            gib(static_cast<double>(available))),
+          gib(w.total()), why, options.memory_limit != 0 ? ", or raise the limit" : ""));
+    }
   }
   demon_unit.assign(n_demons, {0, 0});
   std::vector<std::vector<std::size_t>> units_of_stage(n_stages);
@@ -340,16 +461,28 @@ void Horde::Impl::compute_policies() {
     // their units' to fill.
     if (ps.kind != PolicySpec::Kind::kFormula) continue;
     double sum = 0.0;
-    bool ok = true;
+    bool finite = true, nonnegative = true;
     for (std::size_t a = 0; a < n_actions; ++a) {
       const double w = policy_weights[p][a].eval();
-      ok = ok && std::isfinite(w) && w >= 0.0;
+      finite = finite && std::isfinite(w);
+      nonnegative = nonnegative && !(w < 0.0);
       row[a] = w;
       sum += w;
     }
-    // Preferences that are not usable (negative, not finite, all zero) give
-    // the uniform policy rather than a NaN ratio.
-    if (!ok || !(sum > 0.0)) {
+    // Preferences that are not usable (not finite, negative, all zero) give
+    // the uniform policy rather than a NaN ratio or a distribution that
+    // hides the bad weight, and the state is counted for the policy
+    // (PolicyChecks), so it is reported at the end of the run.
+    PolicyChecks& pc = policy_checks[p];
+    ++pc.states;
+    const bool ok = finite && nonnegative && sum > 0.0;
+    if (!finite)
+      ++pc.nonfinite;
+    else if (!nonnegative)
+      ++pc.negative;
+    else if (!ok)
+      ++pc.all_zero;
+    if (!ok) {
       for (std::size_t a = 0; a < n_actions; ++a) row[a] = 1.0 / static_cast<double>(n_actions);
     } else {
       for (std::size_t a = 0; a < n_actions; ++a) row[a] /= sum;
@@ -432,13 +565,39 @@ void Horde::Impl::visit(StateVisitor& v, bool loading) {
   }
 }
 
+void Horde::Impl::visit_checks(StateVisitor& v) {
+  for (std::size_t u = 0; u < units.size(); ++u) {
+    PrefixedVisitor uv("unit/" + std::to_string(u) + "/", v);
+    units[u]->visit_checks(uv);
+  }
+  std::vector<std::uint64_t> flat;
+  for (const PolicyChecks& p : policy_checks)
+    flat.insert(flat.end(), {p.states, p.nonfinite, p.negative, p.all_zero});
+  v.visit("engine/policy_checks", std::span<std::uint64_t>(flat));
+  if (v.loading())
+    for (std::size_t p = 0; p < policy_checks.size(); ++p)
+      policy_checks[p] = PolicyChecks{.states = flat[4 * p],
+                                      .nonfinite = flat[4 * p + 1],
+                                      .negative = flat[4 * p + 2],
+                                      .all_zero = flat[4 * p + 3]};
+}
+
+Status Horde::Impl::check_finite() {
+  FiniteStateCheck check("/learner/");
+  for (std::size_t u = 0; u < units.size() && check.ok(); ++u) {
+    PrefixedVisitor uv("unit/" + std::to_string(u) + "/", check);
+    units[u]->visit_state(uv);
+  }
+  return check.status();
+}
+
 Result<std::unique_ptr<Horde>> Horde::create(const HordeSpec& spec, const HordeOptions& options) {
   if (Status s = validate(spec); !s.ok()) return s;
   if (options.threads == 0) return Status::InvalidArgument("threads: expected at least 1, got 0");
   auto impl = std::make_unique<Impl>();
   impl->spec = spec;
   impl->options = options;
-  if (Status s = impl->build(); !s.ok()) return s;
+  if (Status s = impl->build(/*check_memory=*/true); !s.ok()) return s;
   return std::unique_ptr<Horde>(new Horde(std::move(impl)));
 }
 
@@ -453,6 +612,13 @@ void Horde::break_trajectory() { impl_->gap(); }
 std::span<const double> Horde::values() const { return impl_->values; }
 std::span<const double> Horde::predictions() const { return impl_->predictions; }
 const HordeCounters& Horde::counters() const { return impl_->counters; }
+
+DemonChecks Horde::checks(std::size_t k) const {
+  const auto [u, j] = impl_->demon_unit[k];
+  return impl_->units[u]->demon_checks(j);
+}
+
+const PolicyChecks& Horde::policy_checks(std::size_t p) const { return impl_->policy_checks[p]; }
 
 void Horde::observe(std::span<const double> sensors, ReturnSink* sink) {
   Impl& m = *impl_;
@@ -567,6 +733,7 @@ Status Horde::save(const std::string& path) const {
   writer.add_string("horde/layout", layout);
   StateSaver saver("", &writer);
   impl_->visit(saver, /*loading=*/false);
+  impl_->visit_checks(saver);
   if (!writer.status().ok()) return writer.status();
   return writer.write_atomically(path);
 }
@@ -590,8 +757,11 @@ Status Horde::restore(const std::string& path) {
                                    std::string(layout.value()));
   StateLoader loader("", c);
   fresh->visit(loader, /*loading=*/true);
+  if (c.has("engine/policy_checks")) fresh->visit_checks(loader);
   if (!loader.status().ok()) return Status::Corruption(path + ": " + loader.status().message());
   if (!fresh->load_error.ok()) return fresh->load_error;
+  if (Status s = fresh->check_finite(); !s.ok())
+    return Status::Corruption(path + ": " + s.message());
   // The stacked features of S_t follow from x(S_t).
   fresh->restack_current();
   fresh->sum_unit_counters();

@@ -52,6 +52,35 @@ double max_abs_rows(const WeightMatrix<Real>& w, SparseView x) {
 
 }  // namespace
 
+DemonChecks Unit::demon_checks(std::size_t k) const {
+  const UnitChecks& c = checks_;
+  return DemonChecks{.states = c.states,
+                     .valid_steps = c.valid,
+                     .nonfinite_cumulant = c.nonfinite_cumulant[k],
+                     .nonfinite_terminal = c.nonfinite_terminal[k],
+                     .nonfinite_gamma = c.nonfinite_gamma,
+                     .nonfinite_lambda = c.nonfinite_lambda,
+                     .clamped_gamma = c.clamped_gamma,
+                     .clamped_lambda = c.clamped_lambda};
+}
+
+void Unit::visit_checks(StateVisitor& v) {
+  UnitChecks& c = checks_;
+  v.visit("checks/states", c.states);
+  v.visit("checks/valid", c.valid);
+  v.visit("checks/nonfinite_gamma", c.nonfinite_gamma);
+  v.visit("checks/nonfinite_lambda", c.nonfinite_lambda);
+  v.visit("checks/clamped_gamma", c.clamped_gamma);
+  v.visit("checks/clamped_lambda", c.clamped_lambda);
+  v.visit("checks/nonfinite_cumulant", std::span<std::uint64_t>(c.nonfinite_cumulant));
+  v.visit("checks/nonfinite_terminal", std::span<std::uint64_t>(c.nonfinite_terminal));
+  if (v.loading()) {
+    c.total_cumulant = c.total_terminal = 0;
+    for (std::uint64_t n : c.nonfinite_cumulant) c.total_cumulant += n;
+    for (std::uint64_t n : c.nonfinite_terminal) c.total_terminal += n;
+  }
+}
+
 OnlineReturnSpec return_spec_for(const HordeSpec& spec, const DemonSpec& d, std::size_t k) {
   OnlineReturnSpec r;
   r.n_demons = k;
@@ -61,7 +90,13 @@ OnlineReturnSpec return_spec_for(const HordeSpec& spec, const DemonSpec& d, std:
     return r;
   }
   if (d.gamma.kind == Expression::Kind::kConstant && d.gamma.value < 1.0) {
+    // The horizon a constant gamma needs, capped at [engine] return_horizon:
+    // gamma = 1 - 1e-8 would need 6.9e8 steps (22 GiB a demon); a return
+    // longer than the cap is counted as dropped (docs/online-returns.md).
+    // A return_horizon of 0 turns the check off for the demons below only,
+    // and caps nothing here; the memory check in Horde::create then bounds it.
     r.horizon = OnlineReturnHorizon(d.gamma.value, spec.engine.return_epsilon);
+    if (spec.engine.return_horizon > 0) r.horizon = std::min(r.horizon, spec.engine.return_horizon);
   } else {
     r.horizon = spec.engine.return_horizon;
   }
@@ -90,6 +125,8 @@ class UnitBase : public Unit {
     const std::size_t k = demons_.size();
     frozen_.assign(k, 0);
     frozen_at_.assign(k, 0);
+    checks_.nonfinite_cumulant.assign(k, 0);
+    checks_.nonfinite_terminal.assign(k, 0);
     const DemonSpec& first = spec_->demons[demons_[0]];
     fs_ = first.feature_set;
     policy_ = first.policy;
@@ -108,14 +145,37 @@ class UnitBase : public Unit {
   }
 
   // Evaluates gamma(S_t), lambda(S_t) and every demon's C_t, Z_t (0 for a
-  // frozen demon); false if any is not finite.
+  // frozen demon); false if any is not finite. Counts the checks: O(1) on a
+  // valid state, O(K) on one that is not.
   bool evaluate() {
     QuestionCounters qc;
     const bool ok = question_.evaluate(frozen_, &qc);
     counters_.clamped += qc.clamped;
     gamma_cur_ = question_.gamma();
     lambda_cur_ = question_.lambda();
-    return ok;
+    UnitChecks& c = checks_;
+    ++c.states;
+    c.clamped_gamma += qc.clamped_gamma;
+    c.clamped_lambda += qc.clamped_lambda;
+    if (ok) {
+      ++c.valid;
+      return true;
+    }
+    c.nonfinite_gamma += std::isfinite(gamma_cur_) ? 0 : 1;
+    c.nonfinite_lambda += std::isfinite(lambda_cur_) ? 0 : 1;
+    const auto cumulants = question_.cumulants();
+    const auto terminals = question_.terminals();
+    for (std::size_t k = 0; k < cumulants.size(); ++k) {
+      if (!std::isfinite(cumulants[k])) {
+        ++c.nonfinite_cumulant[k];
+        ++c.total_cumulant;
+      }
+      if (!std::isfinite(terminals[k])) {
+        ++c.nonfinite_terminal[k];
+        ++c.total_terminal;
+      }
+    }
+    return false;
   }
 
   // The online-return step of the transition just learned. Completed returns

@@ -53,6 +53,18 @@ struct UnitCounters {
   std::uint64_t clamped = 0;    // gamma or lambda outside [0, 1], clamped
 };
 
+// The unit's part of its demons' DemonChecks: what its shared gamma and lambda
+// did, and each demon's cumulant and terminal. u64 throughout, checkpointed as
+// is. The totals are the unit's share of HordeCounters, kept as it counts so
+// that summing them is O(units) per step.
+struct UnitChecks {
+  std::uint64_t states = 0, valid = 0;
+  std::uint64_t nonfinite_gamma = 0, nonfinite_lambda = 0;
+  std::uint64_t clamped_gamma = 0, clamped_lambda = 0;
+  std::vector<std::uint64_t> nonfinite_cumulant, nonfinite_terminal;  // (K)
+  std::uint64_t total_cumulant = 0, total_terminal = 0;               // summed over K
+};
+
 class Unit {
  public:
   virtual ~Unit() = default;
@@ -79,6 +91,12 @@ class Unit {
   std::uint64_t frozen_at(std::size_t k) const { return frozen_at_[k]; }
   std::uint64_t n_frozen() const { return n_frozen_; }
   const UnitCounters& counters() const { return counters_; }
+  const UnitChecks& checks() const { return checks_; }
+  // Demon k's checks. REQUIRES: k < demons().size().
+  DemonChecks demon_checks(std::size_t k) const;
+  // The checks' arrays ("checks/..."), a section apart from visit_state() so
+  // that a checkpoint written before they were kept still loads.
+  void visit_checks(StateVisitor& v);
 
  protected:
   std::vector<std::size_t> demons_;       // indices into HordeSpec::demons
@@ -86,6 +104,7 @@ class Unit {
   std::vector<std::uint64_t> frozen_at_;  // (K) the step it was frozen at
   std::uint64_t n_frozen_ = 0;
   UnitCounters counters_;
+  UnitChecks checks_;
 };
 
 // Everything a unit needs to be built.

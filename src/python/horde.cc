@@ -209,6 +209,26 @@ class PyHorde {
     return static_cast<std::size_t>(d);
   }
 
+  std::size_t policy_index(py::handle policy) const {
+    const std::size_t n = spec().policies.size();
+    if (PyUnicode_Check(policy.ptr())) {
+      const std::string name = policy.cast<std::string>();
+      const std::size_t p = spec().find_policy(name);
+      if (p == kNone) {
+        std::vector<std::string> names;
+        for (const PolicySpec& ps : spec().policies) names.push_back(ps.name);
+        raise(PyExc_KeyError, fmt::format("no policy \"{}\" in {}{}", name, spec().file,
+                                          questions_internal::did_you_mean(name, names)));
+      }
+      return p;
+    }
+    const std::int64_t p = integer(policy, "policy");
+    if (p < 0 || static_cast<std::size_t>(p) >= n)
+      raise(PyExc_IndexError,
+            fmt::format("policy = {} is out of range: the horde has {} policies", p, n));
+    return static_cast<std::size_t>(p);
+  }
+
   // Reads observations given as a sequence in this order from now on. Built
   // aside and swapped in whole: a failed assignment keeps the previous names.
   void set_observation_names(py::handle names) {
@@ -569,8 +589,49 @@ b(A_t|S_t) in (0, 1].)")
                                d["frozen"] = c.frozen;
                                d["nonfinite"] = c.nonfinite;
                                d["clamped"] = c.clamped;
+                               d["nonfinite_cumulant"] = c.nonfinite_cumulant;
+                               d["nonfinite_terminal"] = c.nonfinite_terminal;
+                               d["nonfinite_gamma"] = c.nonfinite_gamma;
+                               d["nonfinite_lambda"] = c.nonfinite_lambda;
+                               d["clamped_gamma"] = c.clamped_gamma;
+                               d["clamped_lambda"] = c.clamped_lambda;
+                               d["invalid_policy"] = c.invalid_policy;
                                return d;
                              })
+      .def(
+          "checks",
+          [](const PyHorde& h, py::handle demon) {
+            const DemonChecks k = h.horde().checks(h.demon_index(demon));
+            py::dict d;
+            d["states"] = k.states;
+            d["valid_steps"] = k.valid_steps;
+            d["nonfinite_cumulant"] = k.nonfinite_cumulant;
+            d["nonfinite_terminal"] = k.nonfinite_terminal;
+            d["nonfinite_gamma"] = k.nonfinite_gamma;
+            d["nonfinite_lambda"] = k.nonfinite_lambda;
+            d["clamped_gamma"] = k.clamped_gamma;
+            d["clamped_lambda"] = k.clamped_lambda;
+            return d;
+          },
+          py::arg("demon"),
+          "The run-time checks of a demon's question (docs/horde.md, \"Values at run time\"): "
+          "states evaluated, valid_steps, and the states its cumulant, terminal, gamma or lambda "
+          "was not finite, or gamma or lambda was clamped into [0, 1].")
+      .def(
+          "policy_checks",
+          [](const PyHorde& h, py::handle policy) {
+            const PolicyChecks& k = h.horde().policy_checks(h.policy_index(policy));
+            py::dict d;
+            d["states"] = k.states;
+            d["nonfinite"] = k.nonfinite;
+            d["negative"] = k.negative;
+            d["all_zero"] = k.all_zero;
+            d["invalid"] = k.invalid();
+            return d;
+          },
+          py::arg("policy"),
+          "The states a formula policy's weights were unusable at (not finite, negative, all "
+          "zero), where it was the uniform policy.")
       .def(
           "units",
           [](const PyHorde& h) {

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "horde/engine/finite_state.h"
 #include "horde/learners/control_registry.h"
 #include "horde/learners/registry.h"
 #include "horde/state/checkpoint.h"
@@ -350,6 +351,12 @@ void restore_learner(L& learner, std::unique_ptr<L> fresh, const Identity& id, d
   double g = 0.0;
   std::uint64_t n = 0;
   if (Status s = load(*fresh, &g, &n); !s.ok()) raise_status(s, StatusContext::kFile);
+  // Checksums that agree do not make a NaN weight one a learner wrote.
+  FiniteStateCheck finite;
+  PrefixedVisitor named(kLearnerPrefix, finite);
+  fresh->visit_state(named);
+  if (!finite.ok())
+    raise_status(Status::Corruption(path + ": " + finite.status().message()), StatusContext::kFile);
   if (Status s = load(learner, gamma_t, updates); !s.ok()) raise_status(s, StatusContext::kFile);
 }
 

@@ -9,7 +9,9 @@
 //   s["predictions"]          # (steps, demons) float64, the CLI's --out numbers
 #include <fmt/format.h>
 #include <pybind11/stl.h>
+#include <signal.h>
 
+#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -104,6 +106,44 @@ class ReturnArrays final : public RunObserver {
   std::vector<bool> chosen_;
   std::vector<std::int64_t> demon_, t_, closed_;
   std::vector<double> prediction_, ret_, weight_;
+};
+
+// Lets Python's signal handlers run while the loop runs without the GIL:
+// every 256 steps, once 100 ms have passed, it takes the GIL and calls
+// PyErr_CheckSignals. A KeyboardInterrupt (or any exception a handler
+// raises) is kept and the run asked to stop after this step; run() saves,
+// then raises it again.
+class SignalCheck final : public RunObserver {
+ public:
+  explicit SignalCheck(Runner& runner) : runner_(runner) {}
+  Status on_step(const RunStep& /*step*/) override {
+    if ((++steps_ & 255) != 0 || raised_) return Status::Ok();
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(100)) return Status::Ok();
+    last_ = now;
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) {
+      PyErr_Fetch(&type_, &value_, &traceback_);
+      raised_ = true;
+      runner_.request_stop(SIGINT);
+    }
+    return Status::Ok();
+  }
+  // With the GIL held: raises what a signal handler raised, if anything.
+  void raise_if_any() {
+    if (!raised_) return;
+    raised_ = false;
+    PyErr_Restore(type_, value_, traceback_);
+    type_ = value_ = traceback_ = nullptr;
+    throw py::error_already_set();
+  }
+
+ private:
+  Runner& runner_;
+  std::uint64_t steps_ = 0;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+  bool raised_ = false;
+  PyObject *type_ = nullptr, *value_ = nullptr, *traceback_ = nullptr;  // owned until restored
 };
 
 bool truth(py::handle value) {
@@ -244,11 +284,14 @@ py::dict run(py::handle self, py::handle robot, py::handle log, py::handle live,
   if (want_predictions) runner->add_observer(&pred);
   if (want_returns) runner->add_observer(&rets);
   if (show_progress) runner->add_observer(&line);
+  SignalCheck signals(*runner);
+  runner->add_observer(&signals);
   std::optional<Result<RunSummary>> result;
   {
     py::gil_scoped_release release;
     result.emplace(runner->run(*stream));
   }
+  signals.raise_if_any();  // after the checkpoint was saved and the outputs flushed
   for (const std::string& w : warnings)
     if (PyErr_WarnEx(PyExc_RuntimeWarning, w.c_str(), 1) < 0) throw py::error_already_set();
   if (!result->ok()) raise_status(result->status());
@@ -287,7 +330,10 @@ predictions=True, "predictions" (steps x demons, float64; NaN for a skipped
 observation), "steps", "time" and "demons" (the columns: demons=, else those
 with output = true, as `horde run --out` writes); with returns=True,
 "returns": arrays demon, t, closed_at, prediction, return, weight.
-Errors are the CLI's messages as exceptions; the GIL is released meanwhile.)";
+Errors are the CLI's messages as exceptions; the GIL is released meanwhile.
+A KeyboardInterrupt (Ctrl-C) stops the run after a whole step: the
+checkpoint is saved (with checkpoint=DIR) and the KeyboardInterrupt is then
+raised again.)";
 
 }  // namespace
 

@@ -278,7 +278,7 @@ DemonSpec read_demon(const Source& src, const DemonSource& ds, std::size_t index
 }  // namespace
 
 std::string DemonSource::context() const {
-  std::string out = fmt::format("{} \"{}\"", control ? "control demon" : "demon", name);
+  std::string out = fmt::format("{} \"{}\"", control ? "control demon" : "demon", excerpt(name));
   if (bindings) out += fmt::format(" (generated with {})", bindings->describe());
   return out;
 }

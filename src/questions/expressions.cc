@@ -153,6 +153,7 @@ bool is_reserved_name(std::string_view name) {
 }
 
 std::string check_variable_name(std::string_view name) {
+  if (std::string bad = check_name_length(name); !bad.empty()) return bad;
   if (!is_identifier(name))
     return fmt::format(
         "\"{}\" is not a valid name: use letters, digits and '_', not starting with a digit "
@@ -177,6 +178,9 @@ std::optional<double> parse_plain_number(std::string_view text) {
 }
 
 std::string did_you_mean(std::string_view name, std::span<const std::string> candidates) {
+  // The edit distance costs the product of the lengths: a name too long to
+  // be a name is not a typo of one.
+  if (name.size() > kMaxNameLength) return "";
   std::vector<std::pair<std::size_t, std::string_view>> close;
   for (const std::string& c : candidates) {
     const std::size_t d = edit_distance(name, c);
@@ -285,7 +289,7 @@ Expression read_expression(const TableReader& r, const toml::node& n, std::strin
   Expression e;
   e.where = src.at(n);
   if (n.is_number()) {
-    const double v = n.value<double>().value_or(0.0);
+    const double v = number_value(src, n, r.context(), key);
     if (!std::isfinite(v))
       fail(e.where, fmt::format("{}: {}: expected a finite number, got {}", r.context(), key, v));
     e.kind = Expression::Kind::kConstant;
@@ -296,8 +300,19 @@ Expression read_expression(const TableReader& r, const toml::node& n, std::strin
   }
   if (!n.is_string()) wrong_type(src, n, r.context(), key, "a number or a string");
   const std::string text = r.text_of(n);
+  if (text.size() > kMaxFormulaLength)
+    fail(e.where, fmt::format("{}: {}: the formula is {} bytes long; a formula is at most {}: "
+                              "\"{}\"",
+                              r.context(), key, text.size(), kMaxFormulaLength, excerpt(text, 60)));
   e.text = text;
   if (const std::optional<double> v = parse_plain_number(text)) {
+    const std::string_view digits = trim(text);
+    if (std::abs(*v) > 9007199254740992.0 &&
+        digits.find_first_not_of("-0123456789") == std::string_view::npos)
+      fail(e.where, fmt::format("{}: {}: the integer {} is beyond 2^53 = 9007199254740992 in "
+                                "magnitude: a double cannot hold it exactly (write {} if that "
+                                "is meant)",
+                                r.context(), key, excerpt(digits, 40), *v));
     e.kind = Expression::Kind::kConstant;
     e.value = *v;
     return e;
@@ -315,13 +330,13 @@ Expression read_expression(const TableReader& r, const toml::node& n, std::strin
   const FormulaInfo info = analyze_formula(text);
   if (!info.ok)
     fail(inside_string(src, n, text, info.position),
-         fmt::format("{}: {}: formula \"{}\": {}", r.context(), key, text, info.message));
+         fmt::format("{}: {}: formula \"{}\": {}", r.context(), key, excerpt(text), info.message));
   resolve_formula(r, n, key, info, text, names, scope, &e);
   if (info.variables.empty()) {
     if (!std::isfinite(info.value))
       fail(e.where, fmt::format("{}: {}: formula \"{}\" reads no variable and is {}, not a "
                                 "finite number",
-                                r.context(), key, text, info.value));
+                                r.context(), key, excerpt(text), info.value));
     e.kind = Expression::Kind::kConstant;
     e.value = info.value;
     return e;

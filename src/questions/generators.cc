@@ -40,7 +40,7 @@ std::vector<TemplateValue> variable_values(const Source& src, const std::string&
       v.text = e.as_string()->get();
     } else if (e.is_number()) {
       v.numeric = true;
-      v.number = e.value<double>().value_or(0.0);
+      v.number = number_value(src, e, "generator", "each." + var);
       const std::string_view raw = src.raw(e);
       v.text = !raw.empty() ? std::string(raw) : fmt::format("{}", v.number);
     } else {

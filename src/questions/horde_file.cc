@@ -10,6 +10,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <unordered_set>
 
 #include "horde/features/feature_set.h"
 #include "questions/loader.h"
@@ -61,11 +62,14 @@ void read_actions(const Source& src, const TableReader& root, HordeSpec* spec) {
   const toml::array* names = r.opt_array("names");
   if (names == nullptr) r.missing("names");
   if (names->empty()) r.fail_at("names", "expected at least one action");
+  std::unordered_set<std::string> seen;  // O(n) for 10^5 actions, not O(n^2)
   for (const toml::node& n : *names) {
     if (!n.is_string()) wrong_type(src, n, "[actions]", "names", "strings");
     const std::string name = n.as_string()->get();
     if (name.empty()) fail(src.at(n), "[actions]: names: an action name may not be empty");
-    if (std::find(spec->actions.begin(), spec->actions.end(), name) != spec->actions.end())
+    if (std::string bad = check_name_length(name); !bad.empty())
+      fail(src.at(n), "[actions]: names: " + bad);
+    if (!seen.insert(name).second)
       fail(src.at(n), fmt::format("[actions]: names: action \"{}\" is named twice", name));
     spec->actions.push_back(name);
   }
@@ -209,6 +213,7 @@ void read_feature_sets(const Source& src, const TableReader& root, HordeSpec* sp
     FeatureSetSpec fs;
     fs.name = r.string("name");
     fs.where = r.where();
+    if (std::string bad = check_name_length(fs.name); !bad.empty()) r.fail_at("name", bad);
     r.set_context(fmt::format("feature set \"{}\"", fs.name));
     if (fs.name.empty()) r.fail_at("name", "a name may not be empty");
     if (const std::size_t prev = spec->find_feature_set(fs.name); prev != kNone)
@@ -310,6 +315,7 @@ void read_policies(const Source& src, const TableReader& root, const Names& name
     PolicySpec p;
     p.name = r.string("name");
     p.where = r.where();
+    if (std::string bad = check_name_length(p.name); !bad.empty()) r.fail_at("name", bad);
     r.set_context(fmt::format("policy \"{}\"", p.name));
     if (p.name.empty()) r.fail_at("name", "a name may not be empty");
     if (const std::size_t prev = spec->find_policy(p.name); prev != kNone)

@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "horde/features/action_features.h"
 #include "questions/loader.h"
@@ -333,10 +335,12 @@ Status validate(const HordeSpec& spec) {
   if (!(spec.time_step > 0) || !std::isfinite(spec.time_step))
     return Status::InvalidArgument(fmt::format("time_step {} is not > 0", spec.time_step));
   if (spec.actions.empty()) return Status::InvalidArgument("there are no actions");
+  // A hash set, not find_action per action: O(n), not O(n^2), for 10^5 actions.
+  std::unordered_set<std::string_view> action_names;
   for (std::size_t a = 0; a < spec.actions.size(); ++a) {
     if (spec.actions[a].empty())
       return Status::InvalidArgument(fmt::format("action {} has no name", a));
-    if (spec.find_action(spec.actions[a]) != a)
+    if (!action_names.insert(spec.actions[a]).second)
       return Status::InvalidArgument(fmt::format("action \"{}\" is named twice", spec.actions[a]));
   }
   const Lookup names(spec);

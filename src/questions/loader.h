@@ -39,6 +39,21 @@ struct LoadError {
 // "where: message" (or just the message when nothing is known of where).
 std::string located(const SourceLocation& where, const std::string& message);
 
+// ---- limits of the text (docs/horde-file.md) ------------------------------------
+
+// The longest name (of a signal, demon, action, feature set or policy) and
+// the longest formula, in bytes: a name is written on every row of a
+// returns file, so a megabyte name would be a gigabyte of output.
+inline constexpr std::size_t kMaxNameLength = 200;
+inline constexpr std::size_t kMaxFormulaLength = 10000;
+
+// At most `max` bytes of `text`, then "... (N more bytes)" when cut: what a
+// message quotes of the input.
+std::string excerpt(std::string_view text, std::size_t max = 200);
+
+// "" if `name` is at most kMaxNameLength bytes long, else why not.
+std::string check_name_length(std::string_view name);
+
 // ---- names and expressions (expressions.cc) ------------------------------------
 
 // [A-Za-z_][A-Za-z0-9_]*: what muParser accepts as a variable name.
@@ -108,6 +123,13 @@ std::string named_context(std::string_view kind, const toml::table& t);
 
 // "a table", "an array", "a string", "an integer", "a float", "a boolean", ...
 std::string type_name(const toml::node& n);
+
+// The value of an integer or float node as a double. An integer beyond 2^53
+// in magnitude, which a double cannot hold exactly, is an error at its
+// position naming `context`, `what` and the integer as written.
+// REQUIRES: n.is_number().
+double number_value(const Source& src, const toml::node& n, std::string_view context,
+                    std::string_view what);
 
 // ---- generator bindings -------------------------------------------------------
 

@@ -104,8 +104,12 @@ bool QuestionFrame::evaluate(std::span<const std::uint64_t> skip, QuestionCounte
   lambda_ = lambda_expr_.eval();
   bool ok = std::isfinite(gamma_) && std::isfinite(lambda_);
   if (ok) {
+    const std::uint64_t before = counters->clamped;
     gamma_ = clamp_unit(gamma_, counters);
+    counters->clamped_gamma += counters->clamped - before;
+    const std::uint64_t between = counters->clamped;
     lambda_ = clamp_unit(lambda_, counters);
+    counters->clamped_lambda += counters->clamped - between;
   }
   for (std::size_t k = 0; k < c_.size(); ++k) {
     if (!skip.empty() && skip[k]) {

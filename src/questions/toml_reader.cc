@@ -21,8 +21,49 @@ bool is_ident_char(char c) {
 
 }  // namespace
 
+namespace {
+
+// Every quoted run of a message longer than 300 bytes cut to 200: a message
+// quotes a name or a formula as written, and the input may hold a megabyte
+// of one. (A run already cut by excerpt() is shorter, and kept.)
+std::string shorten_quotes(std::string message) {
+  constexpr std::size_t kMax = 200, kLongest = 300;
+  if (message.size() <= kLongest) return message;
+  std::string out;
+  std::size_t i = 0;
+  while (i < message.size()) {
+    const std::size_t open = message.find('"', i);
+    const std::size_t close = open == std::string::npos ? open : message.find('"', open + 1);
+    if (close == std::string::npos) {
+      out.append(message, i);
+      break;
+    }
+    out.append(message, i, open + 1 - i);
+    const std::string_view run = std::string_view(message).substr(open + 1, close - open - 1);
+    out += run.size() > kLongest ? excerpt(run, kMax) : std::string(run);
+    out += '"';
+    i = close + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
 void fail(const SourceLocation& at, std::string message) {
-  throw LoadError{at, std::move(message)};
+  throw LoadError{at, shorten_quotes(std::move(message))};
+}
+
+std::string excerpt(std::string_view text, std::size_t max) {
+  if (text.size() <= max) return std::string(text);
+  std::size_t n = max;  // not inside a UTF-8 sequence
+  while (n > 0 && (static_cast<unsigned char>(text[n]) & 0xC0) == 0x80) --n;
+  return fmt::format("{}... ({} more bytes)", text.substr(0, n), text.size() - n);
+}
+
+std::string check_name_length(std::string_view name) {
+  if (name.size() <= kMaxNameLength) return "";
+  return fmt::format("the name is {} bytes long; a name is at most {}: \"{}\"", name.size(),
+                     kMaxNameLength, excerpt(name, 60));
 }
 
 std::string located(const SourceLocation& where, const std::string& message) {
@@ -84,7 +125,8 @@ std::vector<std::pair<const toml::key*, const toml::node*>> in_file_order(const 
 
 std::string named_context(std::string_view kind, const toml::table& t) {
   const toml::node* n = t.get("name");
-  if (n != nullptr && n->is_string()) return fmt::format("{} \"{}\"", kind, n->as_string()->get());
+  if (n != nullptr && n->is_string())
+    return fmt::format("{} \"{}\"", kind, excerpt(n->as_string()->get()));
   return std::string(kind);
 }
 
@@ -112,6 +154,25 @@ std::string type_name(const toml::node& n) {
       break;
   }
   return "nothing";
+}
+
+double number_value(const Source& src, const toml::node& n, std::string_view context,
+                    std::string_view what) {
+  if (const toml::value<std::int64_t>* i = n.as_integer()) {
+    constexpr std::int64_t kExact = std::int64_t{1} << 53;
+    const std::int64_t v = i->get();
+    if (v > kExact || v < -kExact) {
+      // As written (it may be hexadecimal, or have '_' separators).
+      const std::string_view raw = src.raw(n);
+      fail(src.at(n), fmt::format("{}: {}: the integer {} is beyond 2^53 = 9007199254740992 in "
+                                  "magnitude: a double cannot hold it exactly (write {} if "
+                                  "that is meant)",
+                                  context, what, raw.empty() ? fmt::format("{}", v) : raw,
+                                  static_cast<double>(v)));
+    }
+    return static_cast<double>(v);
+  }
+  return n.as_floating_point()->get();
 }
 
 void wrong_type(const Source& src, const toml::node& n, std::string_view context,
@@ -187,8 +248,9 @@ TableReader::TableReader(const Source& src, const toml::table& table, std::strin
     std::vector<std::string> names(allowed.begin(), allowed.end());
     std::string list;
     for (const std::string& a : names) list += fmt::format("{}{}", list.empty() ? "" : ", ", a);
-    fail(src_.at(*k), fmt::format("unknown key \"{}\" in {}{}; expected one of: {}", k->str(),
-                                  context_, did_you_mean(k->str(), names), list));
+    fail(src_.at(*k),
+         fmt::format("unknown key \"{}\" in {}{}; expected one of: {}", excerpt(k->str()), context_,
+                     did_you_mean(k->str(), names), list));
   }
 }
 
@@ -259,7 +321,7 @@ double TableReader::number_of(const toml::node& n, std::string_view what,
                               bool allow_infinite) const {
   double v = 0.0;
   if (n.is_number()) {
-    v = n.value<double>().value_or(0.0);
+    v = number_value(src_, n, context_, what);
   } else if (n.is_string() && bindings_ != nullptr) {
     const std::string s = text_of(n);
     const std::optional<double> parsed = parse_plain_number(s);

@@ -1,8 +1,12 @@
 #include "horde/run/observers.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <iterator>
@@ -32,49 +36,110 @@ Result<std::vector<std::size_t>> select_demons(const HordeSpec& spec,
 
 // ---- BufferedFile ------------------------------------------------------------------
 
+BufferedFile::~BufferedFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void BufferedFile::rotate_every(std::uint64_t bytes, std::string header) {
+  rotate_bytes_ = bytes;
+  header_ = std::move(header);
+}
+
+std::string BufferedFile::part_path(std::size_t k) const {
+  if (k == 0) return path_;
+  // "p.csv" -> "p.1.csv"; "p" -> "p.1".
+  std::filesystem::path p(path_);
+  if (!p.has_extension()) return fmt::format("{}.{}", path_, k);
+  const std::string ext = p.extension().string();
+  return p.replace_extension(fmt::format(".{}{}", k, ext)).string();
+}
+
 Result<bool> BufferedFile::open(bool append) {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
   std::error_code ec;
   // A report's folder, say: made here, or the open below says why not.
   const std::filesystem::path parent = std::filesystem::path(path_).parent_path();
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  part_ = 0;
+  if (append && rotate_bytes_ > 0)
+    while (std::filesystem::exists(part_path(part_ + 1), ec)) ++part_;
+  const std::string path = part_path(part_);
   const bool has_rows =
-      append && std::filesystem::exists(path_, ec) && std::filesystem::file_size(path_, ec) > 0;
-  out_.open(path_, has_rows ? std::ios::app : std::ios::trunc);
-  if (!out_) return Status::IOError(path_ + ": cannot open for writing");
+      append && std::filesystem::exists(path, ec) && std::filesystem::file_size(path, ec) > 0;
+  if (Status s = open_part(has_rows); !s.ok()) return s;
   return has_rows;
 }
 
+Status BufferedFile::open_part(bool append) {
+  const std::string path = part_path(part_);
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | (append ? O_APPEND : O_TRUNC), 0644);
+  if (fd_ < 0)
+    return Status::IOError(
+        fmt::format("{}: cannot open for writing: {}", path, std::strerror(errno)));
+  std::error_code ec;
+  written_ = append ? std::filesystem::file_size(path, ec) : 0;
+  return Status::Ok();
+}
+
 Status BufferedFile::flush() {
-  if (!out_.is_open()) return Status::Ok();
-  out_ << buffer_;
+  if (Status s = write_out(); !s.ok()) return s;
+  if (fd_ >= 0 && rotate_bytes_ > 0 && written_ >= rotate_bytes_) {
+    ::close(fd_);
+    fd_ = -1;
+    ++part_;
+    if (Status s = open_part(false); !s.ok()) return s;
+    buffer_ = header_;  // written with the part's first rows
+  }
+  return Status::Ok();
+}
+
+Status BufferedFile::write_out() {
+  if (fd_ < 0) return Status::Ok();
+  std::string_view left = buffer_;
+  while (!left.empty()) {
+    const ssize_t n = ::write(fd_, left.data(), left.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      // A full disk or a file size limit: what was written is whole rows
+      // but for the last piece, and the run ends with this message.
+      const int err = n < 0 ? errno : ENOSPC;
+      buffer_.clear();
+      return Status::IOError(fmt::format("{}: cannot write: {}", path_, std::strerror(err)));
+    }
+    left.remove_prefix(static_cast<std::size_t>(n));
+    written_ += static_cast<std::uint64_t>(n);
+  }
   buffer_.clear();
-  if (!out_) return Status::IOError(path_ + ": cannot write");
   return Status::Ok();
 }
 
 Status BufferedFile::close() {
-  if (!out_.is_open()) return Status::Ok();
-  Status s = flush();
-  out_.close();
+  if (fd_ < 0) return Status::Ok();
+  Status s = write_out();  // the last rows stay in the current part
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0 && s.ok())
+    s = Status::IOError(fmt::format("{}: cannot write: {}", path_, std::strerror(errno)));
   return s;
 }
 
 // ---- PredictionCsv -----------------------------------------------------------------
 
 Status PredictionCsv::on_start(const RunStart& start) {
+  const HordeSpec& spec = start.horde->spec();
+  std::string header = "step,time";
+  for (std::size_t d : demons_) header += "," + spec.demons[d].name;
+  header += "\n";
+  if (rotate_bytes_ > 0) file_.rotate_every(rotate_bytes_, header);
   auto appended = file_.open(start.appending);
   if (!appended.ok()) return appended.status();
-  if (!appended.value()) {
-    const HordeSpec& spec = start.horde->spec();
-    std::string& b = file_.buffer();
-    b += "step,time";
-    for (std::size_t d : demons_) b += "," + spec.demons[d].name;
-    b += "\n";
-  }
+  if (!appended.value()) file_.buffer() += header;
   return Status::Ok();
 }
 
 Status PredictionCsv::on_step(const RunStep& step) {
+  if (every_ > 1 && step.t % every_ != 0) return Status::Ok();
   std::string& b = file_.buffer();
   fmt::format_to(std::back_inserter(b), "{},{:.17g}", step.t, step.time);
   const std::span<const double> p = step.horde->predictions();

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "horde/report/report.h"
+#include "horde/run/observers.h"
 #include "horde/run/runner.h"
 
 namespace horde {
@@ -237,6 +238,59 @@ Result<std::vector<std::string>> plotted_demons(const HordeSpec& spec,
   return plotted;
 }
 
+namespace {
+
+// The run-time checks (docs/horde.md, "Values at run time"): the demons and
+// policies with a step whose values were not usable, in checks.csv (every
+// one) and a table of report.md (the first 50); nothing when there are none.
+Status checks_section(const Horde& horde, Report& report) {
+  const HordeSpec& spec = horde.spec();
+  std::string csv =
+      "kind,name,states,valid_steps,nonfinite_cumulant,nonfinite_terminal,nonfinite_gamma,"
+      "nonfinite_lambda,clamped_gamma,clamped_lambda,nonfinite_weights,negative_weights,"
+      "zero_weights\n";
+  Table t({"demon or policy", "states", "valid", "C not finite", "Z not finite", "gamma not finite",
+           "lambda not finite", "gamma clamped", "lambda clamped", "policy weights unusable"});
+  std::size_t rows = 0;
+  for (std::size_t d = 0; d < horde.n_demons(); ++d) {
+    const DemonChecks k = horde.checks(d);
+    if (k.nonfinite_cumulant + k.nonfinite_terminal + k.nonfinite_gamma + k.nonfinite_lambda +
+            k.clamped_gamma + k.clamped_lambda ==
+        0)
+      continue;
+    ++rows;
+    csv += fmt::format("demon,{},{},{},{},{},{},{},{},{},,,\n", csv_quote(spec.demons[d].name),
+                       k.states, k.valid_steps, k.nonfinite_cumulant, k.nonfinite_terminal,
+                       k.nonfinite_gamma, k.nonfinite_lambda, k.clamped_gamma, k.clamped_lambda);
+    t.add({spec.demons[d].name, std::to_string(k.states), std::to_string(k.valid_steps),
+           std::to_string(k.nonfinite_cumulant), std::to_string(k.nonfinite_terminal),
+           std::to_string(k.nonfinite_gamma), std::to_string(k.nonfinite_lambda),
+           std::to_string(k.clamped_gamma), std::to_string(k.clamped_lambda), "-"});
+  }
+  for (std::size_t p = 0; p < spec.policies.size(); ++p) {
+    const PolicyChecks& k = horde.policy_checks(p);
+    if (k.invalid() == 0) continue;
+    ++rows;
+    csv += fmt::format("policy,{},{},{},,,,,,,{},{},{}\n", csv_quote(spec.policies[p].name),
+                       k.states, k.states - k.invalid(), k.nonfinite, k.negative, k.all_zero);
+    t.add({"policy " + spec.policies[p].name, std::to_string(k.states),
+           std::to_string(k.states - k.invalid()), "-", "-", "-", "-", "-", "-",
+           std::to_string(k.invalid())});
+  }
+  if (rows == 0) return Status::Ok();
+  if (Status s = report.write_text("checks.csv", csv); !s.ok()) return s;
+  report.heading("Run-time checks");
+  report.text(
+      "Demons and policies with a state whose values were not usable: a cumulant, terminal, "
+      "gamma or lambda not finite (the unit learned nothing across that state), gamma or lambda "
+      "outside [0, 1] (clamped), policy weights not finite, negative or all zero (the policy was "
+      "uniform there). Every one is in `checks.csv`.");
+  report.table(t, 50);
+  return Status::Ok();
+}
+
+}  // namespace
+
 std::vector<std::size_t> report_demons(const HordeSpec& spec, std::vector<std::size_t> chosen,
                                        const std::vector<std::string>& plotted, bool plotted_only) {
   if (plotted_only) chosen.clear();
@@ -398,6 +452,7 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
     report.heading("Plotted demons");
     report.table(t, std::numeric_limits<std::size_t>::max());
   }
+  if (Status s = checks_section(horde, report); !s.ok()) return s;
   report.text(
       "Every demon's numbers: `demons.csv`; each group's error over time: "
       "`group_errors.csv`.");
@@ -410,6 +465,34 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
   return fmt::format("the report has no plots: its plot script failed (see {}){}",
                      report.path(".plot.log"),
                      finished.ok() ? std::string() : ": " + finished.message().substr(0, 300));
+}
+
+Result<std::string> write_run_report(const RunReportRequest& request, const Horde& horde,
+                                     const StreamInfo& stream, const RunSummary& summary,
+                                     const GroupErrors& groups) {
+  return write_report(
+      {.dir = request.dir,
+       .title = fmt::format("horde run: {} demons on {}, {} steps", horde.n_demons(), stream.source,
+                            summary.counters.observations),
+       .returns_csv = request.returns_csv,
+       .last_step = request.last_step,
+       .plotted = request.plotted,
+       .run_json = run_json(horde, stream, summary, request.seed, request.threads)},
+      horde, groups);
+}
+
+Result<RunDemons> select_run_demons(const HordeSpec& spec, const std::vector<std::string>& demons,
+                                    const std::vector<std::string>& plot, bool report, bool lenient,
+                                    bool plotted_only) {
+  auto chosen = select_demons(spec, demons, "--demons");
+  if (!chosen.ok()) return chosen.status();
+  RunDemons out{.written = chosen.value(), .plotted = {}};
+  if (!report) return out;
+  auto plotted = plotted_demons(spec, plot, lenient);
+  if (!plotted.ok()) return plotted.status();
+  out.plotted = plotted.value();
+  out.written = report_demons(spec, std::move(out.written), out.plotted, plotted_only);
+  return out;
 }
 
 }  // namespace horde

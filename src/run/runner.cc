@@ -10,6 +10,7 @@
 #include <random>
 
 #include "horde/streams/recording.h"
+#include "horde/util/atomic_file.h"
 #include "horde/util/random.h"
 
 namespace horde {
@@ -57,6 +58,14 @@ struct Runner::Impl {
   std::vector<RunObserver*> observers;
   ReturnFanout fanout;
   RunSummary summary;
+  std::atomic<int> stop_requested{0};  // request_stop()
+
+  // The value of a pending stop request, 0 when none.
+  int stop_now() const {
+    const int own = stop_requested.load(std::memory_order_relaxed);
+    if (own != 0) return own;
+    return options.stop != nullptr ? options.stop->load(std::memory_order_relaxed) : 0;
+  }
 };
 
 Runner::Runner(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -84,6 +93,13 @@ Result<std::unique_ptr<Runner>> Runner::create(Horde& horde, RunnerOptions optio
       return Status::IOError(fmt::format("{}: cannot create the checkpoint folder: {}",
                                          o.checkpoint_dir, ec.message()));
     impl->checkpoint_path = (std::filesystem::path(o.checkpoint_dir) / kCheckpointFile).string();
+    // A process killed while it wrote the checkpoint left its temporary; the
+    // next run in the folder removes it (never one of a running process).
+    auto stale = remove_stale_temporaries(impl->checkpoint_path);
+    if (stale.ok() && !stale.value().empty() && o.warn)
+      o.warn(fmt::format("removed {} temporar{} left by processes that died writing {}: {}",
+                         stale.value().size(), stale.value().size() == 1 ? "y" : "ies",
+                         impl->checkpoint_path, join(stale.value())));
   }
   if (!o.resume_dir.empty()) {
     const std::string path = (std::filesystem::path(o.resume_dir) / kCheckpointFile).string();
@@ -100,6 +116,9 @@ const std::string& Runner::checkpoint_path() const { return impl_->checkpoint_pa
 void Runner::add_observer(RunObserver* observer) { impl_->observers.push_back(observer); }
 Result<RunSummary> Runner::run(Stream& stream) { return impl_->run(stream); }
 const RunSummary& Runner::last_summary() const { return impl_->summary; }
+void Runner::request_stop(int reason) {
+  impl_->stop_requested.store(reason != 0 ? reason : -1, std::memory_order_relaxed);
+}
 
 Result<RunSummary> Runner::Impl::run(Stream& stream) {
   const HordeSpec& spec = horde.spec();
@@ -182,13 +201,22 @@ Result<RunSummary> Runner::Impl::run(Stream& stream) {
   try {
     for (;;) {
       if (options.steps > 0 && learned >= options.steps) break;
+      if (const int why = stop_now(); why != 0) {
+        summary.stop_signal = why;
+        break;
+      }
       Result<bool> more = source.next(step);
       if (!more.ok()) {
         status = more.status();
         break;
       }
       if (!more.value()) {
-        summary.ended_by_stream = true;
+        // A live stream ends its wait when asked to stop: that is a stop,
+        // not the robot's goodbye.
+        if (const int why = stop_now(); why != 0)
+          summary.stop_signal = why;
+        else
+          summary.ended_by_stream = true;
         break;
       }
       ++rows;
@@ -264,6 +292,7 @@ Result<RunSummary> Runner::Impl::run(Stream& stream) {
     status = Status::IOError(fmt::format("{}: {}", info.source, e.what()));
   }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (summary.stop_signal != 0) stop_requested.store(0, std::memory_order_relaxed);  // used up
   return finish(status, stream, recorder.get());
 }
 

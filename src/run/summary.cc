@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
+#include <utility>
 
 namespace horde {
 
@@ -41,6 +43,7 @@ std::string summary_text(const Horde& horde, const StreamInfo& stream, const Run
       "observations skipped for a missing signal: {}; readings held: {}; demons frozen: {}; "
       "steps not learned (non-finite): {}; gamma/lambda clamped: {}\n",
       c.skipped, c.held, c.frozen, c.nonfinite, c.clamped);
+  out += checks_text(horde);
   if (options.live)
     out += fmt::format(
         "stream: {} observations, {} malformed lines skipped, {} missed "
@@ -61,6 +64,69 @@ std::string summary_text(const Horde& horde, const StreamInfo& stream, const Run
                        r.mean_return, horde.frozen(d) ? std::to_string(horde.frozen_at(d)) : "",
                        return_note(spec, d, r));
   }
+  return out;
+}
+
+namespace {
+
+// "its cumulant was never finite, its gamma was never finite", or empty.
+std::string never_finite(const DemonChecks& k) {
+  std::string out;
+  for (auto [name, n] : {std::pair<const char*, std::uint64_t>{"cumulant", k.nonfinite_cumulant},
+                         {"terminal", k.nonfinite_terminal},
+                         {"gamma", k.nonfinite_gamma},
+                         {"lambda", k.nonfinite_lambda}})
+    if (n == k.states)
+      out += fmt::format("{}its {} was never finite", out.empty() ? "" : ", ", name);
+  return out;
+}
+
+}  // namespace
+
+std::string checks_text(const Horde& horde, std::size_t max_lines) {
+  const HordeCounters& c = horde.counters();
+  const HordeSpec& spec = horde.spec();
+  if (c.nonfinite_cumulant + c.nonfinite_terminal + c.nonfinite_gamma + c.nonfinite_lambda +
+          c.clamped_gamma + c.clamped_lambda + c.invalid_policy ==
+      0)
+    return {};
+  std::string out = fmt::format(
+      "run-time checks (demon-steps): cumulant not finite {}, terminal not finite {}, gamma not "
+      "finite {}, lambda not finite {}, gamma clamped {}, lambda clamped {}; policy states with "
+      "unusable weights (uniform there): {}\n",
+      c.nonfinite_cumulant, c.nonfinite_terminal, c.nonfinite_gamma, c.nonfinite_lambda,
+      c.clamped_gamma, c.clamped_lambda, c.invalid_policy);
+  std::size_t never = 0;
+  for (std::size_t d = 0; d < horde.n_demons(); ++d) {
+    const DemonChecks k = horde.checks(d);
+    if (k.states == 0 || k.valid_steps > 0) continue;
+    if (++never > max_lines) continue;
+    const std::string own = never_finite(k);
+    if (!own.empty()) {
+      out += fmt::format("demon \"{}\": never learned: {} ({} steps)\n", spec.demons[d].name, own,
+                         k.states);
+    } else {
+      out += fmt::format(
+          "demon \"{}\": never learned: at each of its {} steps a quantity of a demon it shares "
+          "a unit with was not finite (its own: cumulant {}, terminal {}, gamma {}, lambda {})\n",
+          spec.demons[d].name, k.states, k.nonfinite_cumulant, k.nonfinite_terminal,
+          k.nonfinite_gamma, k.nonfinite_lambda);
+    }
+  }
+  if (never > max_lines)
+    out += fmt::format("... and {} more demons that never learned\n", never - max_lines);
+  std::size_t bad = 0;
+  for (std::size_t p = 0; p < spec.policies.size(); ++p) {
+    const PolicyChecks& k = horde.policy_checks(p);
+    if (k.invalid() == 0) continue;
+    if (++bad > max_lines) continue;
+    out += fmt::format(
+        "policy \"{}\": weights unusable at {} of {} states ({} not finite, {} negative, {} all "
+        "zero); it was uniform there\n",
+        spec.policies[p].name, k.invalid(), k.states, k.nonfinite, k.negative, k.all_zero);
+  }
+  if (bad > max_lines)
+    out += fmt::format("... and {} more policies with unusable weights\n", bad - max_lines);
   return out;
 }
 

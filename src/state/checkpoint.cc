@@ -593,7 +593,10 @@ Status CheckpointReader::read_section(std::size_t index, Checkpoint* ckpt) {
 }
 
 Result<Checkpoint> Checkpoint::read(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO (or a device) named like the checkpoint must
+  // not wait for a writer; fstat below then refuses it. Reads of a regular
+  // file ignore the flag.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) {
     const int err = errno;
     std::string m = fmt::format("{}: cannot open checkpoint: {}", path, ErrnoText(err));

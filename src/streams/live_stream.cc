@@ -35,6 +35,8 @@
 #include <utility>
 #include <vector>
 
+#include "horde/streams/json_line.h"
+
 namespace horde {
 
 namespace {
@@ -50,6 +52,10 @@ constexpr std::size_t kReadChunk = 64 * 1024;
 constexpr double kLateFactor = 1.5;
 // How long the destructor may spend saying goodbye and draining the socket.
 constexpr double kByeSeconds = 0.25;
+// While a stop may be requested, no wait is longer than this: a signal that
+// lands just before poll() would otherwise go unnoticed until the robot
+// speaks.
+constexpr int kStopPollMs = 100;
 constexpr char kByeLine[] = "{\"type\":\"bye\"}\n";
 constexpr std::string_view kDefaultHost = "127.0.0.1";
 
@@ -141,9 +147,10 @@ ssize_t write_without_sigpipe(int fd, const char* data, std::size_t n) {
 // A line stays valid until the next call.
 class LineReader {
  public:
-  enum class Got { kLine, kEof, kReset, kTimeout, kError };
+  enum class Got { kLine, kEof, kReset, kTimeout, kStopped, kError };
 
-  explicit LineReader(int fd) : fd_(fd), buf_(kReadChunk) {}
+  // `stop` (may be nullptr): a wait ends with kStopped once it holds non-zero.
+  LineReader(int fd, const std::atomic<int>* stop) : fd_(fd), stop_(stop), buf_(kReadChunk) {}
 
   // The next line, less its '\n' (and a '\r' before it). `arrival` is when the
   // read that completed it returned; `overlong` says the line was longer than
@@ -170,10 +177,13 @@ class LineReader {
       }
       make_room();
 
+      if (stopping()) return Got::kStopped;
       pollfd p{.fd = fd_, .events = POLLIN, .revents = 0};
-      const int r = ::poll(&p, 1, deadline.poll_ms());
+      int ms = deadline.poll_ms();
+      if (stop_ != nullptr && (ms < 0 || ms > kStopPollMs)) ms = kStopPollMs;
+      const int r = ::poll(&p, 1, ms);
       if (r < 0) {
-        if (errno == EINTR) continue;
+        if (errno == EINTR) continue;  // a signal: stopping() decides
         error_ = errno;
         return Got::kError;
       }
@@ -197,6 +207,7 @@ class LineReader {
   }
 
   int error() const { return error_; }
+  bool stopping() const { return stop_ != nullptr && stop_->load(std::memory_order_relaxed) != 0; }
   // Whether the input ended inside a line (bytes after the last '\n').
   bool cut_short() const { return cut_short_; }
 
@@ -216,6 +227,7 @@ class LineReader {
   }
 
   int fd_;
+  const std::atomic<int>* stop_;
   std::vector<char> buf_;  // unread bytes in [begin_, end_); no '\n' in [begin_, scan_)
   std::size_t begin_ = 0, end_ = 0, scan_ = 0;
   bool discarding_ = false;  // inside an overlong line, dropping bytes up to its '\n'
@@ -227,11 +239,30 @@ class LineReader {
 enum class Put { kOk, kClosed, kTimeout, kError };
 
 // Writes all of `data`, waiting for the descriptor to accept it at most until
-// `deadline`. `err` gets errno on kClosed and kError.
+// `deadline`. `err` gets errno on kClosed and kError. The descriptor may be
+// blocking (a connected socket, the caller's stdout), so no write may wait
+// by itself: a socket is sent to with MSG_DONTWAIT, and a pipe or file is
+// first polled for room and then given at most PIPE_BUF bytes, which a pipe
+// with room accepts without waiting.
 Put write_all(int fd, bool is_socket, std::string_view data, const Deadline& deadline, int& err) {
   while (!data.empty()) {
-    const ssize_t w = is_socket ? ::send(fd, data.data(), data.size(), MSG_NOSIGNAL)
-                                : write_without_sigpipe(fd, data.data(), data.size());
+    if (!is_socket) {
+      pollfd p{.fd = fd, .events = POLLOUT, .revents = 0};
+      const int r = ::poll(&p, 1, deadline.poll_ms());
+      if (r < 0) {
+        if (errno == EINTR) continue;
+        err = errno;
+        return Put::kError;
+      }
+      if (r == 0) {
+        if (deadline.passed()) return Put::kTimeout;
+        continue;
+      }
+    }
+    const ssize_t w =
+        is_socket
+            ? ::send(fd, data.data(), data.size(), MSG_NOSIGNAL | MSG_DONTWAIT)
+            : write_without_sigpipe(fd, data.data(), std::min<std::size_t>(data.size(), PIPE_BUF));
     if (w >= 0) {
       data.remove_prefix(static_cast<std::size_t>(w));
       continue;
@@ -258,12 +289,12 @@ Status read_names(const json& hello, const char* key, std::vector<std::string>& 
   if (it == hello.end()) return Status::InvalidArgument(fmt::format("\"{}\" is missing", key));
   if (!it->is_array() || it->empty())
     return Status::InvalidArgument(
-        fmt::format("\"{}\" must be a non-empty array of names, got {}", key, it->dump()));
+        fmt::format("\"{}\" must be a non-empty array of names, got {}", key, dump_excerpt(*it)));
   for (std::size_t i = 0; i < it->size(); ++i) {
     const json& name = (*it)[i];
     if (!name.is_string() || name.get_ref<const std::string&>().empty())
       return Status::InvalidArgument(
-          fmt::format("\"{}\"[{}] must be a non-empty string, got {}", key, i, name.dump()));
+          fmt::format("\"{}\"[{}] must be a non-empty string, got {}", key, i, dump_excerpt(name)));
     const std::string& s = name.get_ref<const std::string&>();
     if (std::find(out.begin(), out.end(), s) != out.end())
       return Status::InvalidArgument(fmt::format("\"{}\" names \"{}\" twice", key, s));
@@ -286,7 +317,7 @@ class LiveStreamImpl final : public LiveStream {
         out_fd_(out_fd),
         owns_socket_(owns_socket),
         options_(options),
-        reader_(in_fd) {
+        reader_(in_fd, options.stop) {
     struct stat st {};
     out_is_socket_ = ::fstat(out_fd, &st) == 0 && S_ISSOCK(st.st_mode);
     info_.source = std::move(source);
@@ -336,6 +367,9 @@ class LiveStreamImpl final : public LiveStream {
         case LineReader::Got::kTimeout:
           return Status::IOError(fmt::format("{}: no hello from the robot within {} s",
                                              info_.source, options_.connect_timeout_s));
+        case LineReader::Got::kStopped:
+          return Status::IOError(
+              fmt::format("{}: stopped while waiting for the robot's hello", info_.source));
         case LineReader::Got::kEof:
         case LineReader::Got::kReset:
           return Status::IOError(
@@ -378,6 +412,9 @@ class LiveStreamImpl final : public LiveStream {
           note(fmt::format("no line from the robot for {} s; ending the stream as disconnected",
                            options_.idle_timeout_s));
           return false;
+        case LineReader::Got::kStopped:
+          ended_ = true;  // the robot is still there: the destructor says goodbye
+          return false;
         case LineReader::Got::kEof:
           ended_ = peer_gone_ = true;
           if (reader_.cut_short()) malformed(line_ + 1, "cut short by the end of the input");
@@ -403,8 +440,9 @@ class LiveStreamImpl final : public LiveStream {
       // nlohmann-json allocates while parsing (the DOM's nodes and strings).
       // That is the one allocation per step here, and it is acceptable: a live
       // step is bound by the robot's clock and the I/O, not by memory.
-      const json message = json::parse(line, nullptr, /*allow_exceptions=*/false);
-      switch (read_message(message, line)) {
+      json message;
+      const std::string unparsed = parse_line(line, &message);
+      switch (unparsed.empty() ? read_message(message, line) : bad(unparsed)) {
         case Message::kObservation:
           break;
         case Message::kBye:
@@ -447,7 +485,7 @@ class LiveStreamImpl final : public LiveStream {
     if (seconds_between(last_observation_, Clock::now()) > info_.time_step)
       ++counters_.missed_deadlines;
     int err = 0;
-    const double write_timeout = options_.connect_timeout_s > 0 ? options_.connect_timeout_s : 0.0;
+    const double write_timeout = options_.write_timeout_s > 0 ? options_.write_timeout_s : 0.0;
     switch (write_all(out_fd_, out_is_socket_, out_, Deadline::after(write_timeout), err)) {
       case Put::kOk:
         return Status::Ok();
@@ -475,20 +513,29 @@ class LiveStreamImpl final : public LiveStream {
         fmt::format("{}: line {}: bad hello: {}", info_.source, line_, problem));
   }
 
+  // Parses a line within the protocol's limits (json_line.h): "" when it
+  // parsed, else what is wrong with it.
+  static std::string parse_line(std::string_view line, json* out) {
+    const Status s = parse_json_line(line, kLiveLineLimits, out);
+    if (s.ok()) return {};
+    if (s.message().starts_with("malformed JSON")) return fmt::format("not JSON: {}", show(line));
+    return fmt::format("{}: {}", s.message(), show(line));
+  }
+
   Status parse_hello(std::string_view line) {
-    const json hello = json::parse(line, nullptr, /*allow_exceptions=*/false);
-    if (hello.is_discarded())
-      return hello_error(fmt::format(
-          "not JSON: {} (the robot must first send {{\"type\":\"hello\", ...}})", show(line)));
+    json hello;
+    if (const std::string unparsed = parse_line(line, &hello); !unparsed.empty())
+      return hello_error(
+          fmt::format("{} (the robot must first send {{\"type\":\"hello\", ...}})", unparsed));
     if (!hello.is_object()) return hello_error(fmt::format("not a JSON object: {}", show(line)));
     const auto type = hello.find("type");
     if (type == hello.end() || !type->is_string() || *type != "hello")
       return hello_error(fmt::format(
           "the first message must have \"type\":\"hello\", got {}",
-          type == hello.end() ? std::string("no \"type\"") : "\"type\":" + type->dump()));
+          type == hello.end() ? std::string("no \"type\"") : "\"type\":" + dump_excerpt(*type)));
     if (const auto robot = hello.find("robot"); robot != hello.end()) {
       if (!robot->is_string())
-        return hello_error(fmt::format("\"robot\" must be a string, got {}", robot->dump()));
+        return hello_error(fmt::format("\"robot\" must be a string, got {}", dump_excerpt(*robot)));
       info_.robot = robot->get<std::string>();
     }
     if (Status s = read_names(hello, "sensors", info_.sensors); !s.ok())
@@ -499,7 +546,7 @@ class LiveStreamImpl final : public LiveStream {
     if (ts == hello.end()) return hello_error("\"time_step\" is missing");
     if (!ts->is_number() || !std::isfinite(ts->get<double>()) || ts->get<double>() <= 0)
       return hello_error(
-          fmt::format("\"time_step\" must be a number of seconds > 0, got {}", ts->dump()));
+          fmt::format("\"time_step\" must be a number of seconds > 0, got {}", dump_excerpt(*ts)));
     info_.time_step = ts->get<double>();
 
     sensor_index_ = index_of(info_.sensors);
@@ -517,11 +564,11 @@ class LiveStreamImpl final : public LiveStream {
     const auto type = m.find("type");
     if (type == m.end()) return bad("no \"type\"");
     if (!type->is_string())
-      return bad(fmt::format("\"type\" must be a string, got {}", type->dump()));
+      return bad(fmt::format("\"type\" must be a string, got {}", dump_excerpt(*type)));
     const std::string& t = type->get_ref<const std::string&>();
     if (t == "bye") return Message::kBye;
     if (t == "hello") return bad("a second hello (the session has already begun)");
-    if (t != "observation") return bad(fmt::format("unknown \"type\" {}", type->dump()));
+    if (t != "observation") return bad(fmt::format("unknown \"type\" {}", dump_excerpt(*type)));
 
     const auto sensors = m.find("sensors");
     if (sensors == m.end()) return bad("observation without \"sensors\"");
@@ -532,7 +579,7 @@ class LiveStreamImpl final : public LiveStream {
       for (std::size_t i = 0; i < scratch_.size(); ++i)
         if (!reading((*sensors)[i], scratch_[i]))
           return bad(fmt::format("sensor {} (\"{}\") must be a finite number or null, got {}", i,
-                                 info_.sensors[i], (*sensors)[i].dump()));
+                                 info_.sensors[i], dump_excerpt((*sensors)[i])));
     } else if (sensors->is_object()) {
       std::fill(scratch_.begin(), scratch_.end(), std::numeric_limits<double>::quiet_NaN());
       for (auto it = sensors->begin(); it != sensors->end(); ++it) {
@@ -541,16 +588,17 @@ class LiveStreamImpl final : public LiveStream {
           return bad(fmt::format("unknown sensor \"{}\" (not in the hello)", it.key()));
         if (!reading(it.value(), scratch_[found->second]))
           return bad(fmt::format("sensor \"{}\" must be a finite number or null, got {}", it.key(),
-                                 it.value().dump()));
+                                 dump_excerpt(it.value())));
       }
     } else {
-      return bad(fmt::format("\"sensors\" must be an array or an object, got {}", sensors->dump()));
+      return bad(
+          fmt::format("\"sensors\" must be an array or an object, got {}", dump_excerpt(*sensors)));
     }
 
     has_time_ = false;
     if (const auto tt = m.find("t"); tt != m.end()) {
       if (!tt->is_number() || !std::isfinite(tt->get<double>()))
-        return bad(fmt::format("\"t\" must be a number of seconds, got {}", tt->dump()));
+        return bad(fmt::format("\"t\" must be a number of seconds, got {}", dump_excerpt(*tt)));
       has_time_ = true;
       time_ = tt->get<double>();
     }
@@ -568,21 +616,24 @@ class LiveStreamImpl final : public LiveStream {
                                         static_cast<std::uint64_t>(action->get<std::int64_t>()) <
                                             info_.actions.size();
         if (!in_range)
-          return bad(fmt::format("\"action\" {} is not an index of the {} actions", action->dump(),
-                                 info_.actions.size()));
+          return bad(fmt::format("\"action\" {} is not an index of the {} actions",
+                                 dump_excerpt(*action), info_.actions.size()));
         action_ = static_cast<std::size_t>(action->get<std::uint64_t>());
       } else if (action->is_string()) {
         const auto found = action_index_.find(action->get_ref<const std::string&>());
         if (found == action_index_.end())
-          return bad(fmt::format("unknown \"action\" {} (not in the hello)", action->dump()));
+          return bad(
+              fmt::format("unknown \"action\" {} (not in the hello)", dump_excerpt(*action)));
         action_ = found->second;
       } else {
-        return bad(fmt::format("\"action\" must be an index or a name, got {}", action->dump()));
+        return bad(
+            fmt::format("\"action\" must be an index or a name, got {}", dump_excerpt(*action)));
       }
       has_action_ = true;
       if (b != m.end()) {
         if (!b->is_number() || !(b->get<double>() > 0.0 && b->get<double>() <= 1.0))
-          return bad(fmt::format("\"b\" must be a probability in (0, 1], got {}", b->dump()));
+          return bad(
+              fmt::format("\"b\" must be a probability in (0, 1], got {}", dump_excerpt(*b)));
         b_ = b->get<double>();
       }
     } else if (b != m.end()) {

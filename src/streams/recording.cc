@@ -2,13 +2,20 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "horde/streams/json_line.h"
 #include "horde/util/atomic_file.h"
 
 namespace horde {
+
+namespace {
+constexpr const char* kSidecarFormat = "horde sensorimotor log sidecar";
+}  // namespace
 
 std::string sidecar_path(const std::string& log_path) {
   std::filesystem::path p(log_path);
@@ -22,47 +29,90 @@ std::string sidecar_path(const std::string& log_path) {
 Result<std::optional<LogSidecar>> read_sidecar(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return std::optional<LogSidecar>();
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) return Status::IOError(fmt::format("{}: cannot open", path));
+  // Read at most one byte past the limit: a larger file is refused unread.
+  std::string text(kSidecarLimits.max_bytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) return Status::IOError(fmt::format("{}: cannot read", path));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kSidecarLimits.max_bytes)
+    return Status::Corruption(
+        fmt::format("{}: not a log sidecar: larger than {} bytes", path, kSidecarLimits.max_bytes));
+  if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);  // UTF-8 BOM
   nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    return Status::Corruption(fmt::format("{}: not a log sidecar: {}", path, e.what()));
-  }
-  if (!j.is_object()) return Status::Corruption(fmt::format("{}: expected a JSON object", path));
+  if (Status s = parse_json_line(text, kSidecarLimits, &j); !s.ok())
+    return Status::Corruption(fmt::format("{}: not a log sidecar: {}", path, s.message()));
+  if (!j.is_object())
+    return Status::Corruption(fmt::format("{}: not a log sidecar: expected a JSON object, got {}",
+                                          path, dump_excerpt(j)));
+  const auto wrong = [&](const char* name, std::string_view expected) {
+    return Status::Corruption(
+        fmt::format("{}: field \"{}\" has the wrong type: expected {}, got {}", path, name,
+                    expected, dump_excerpt(j.at(name))));
+  };
   LogSidecar sc;
-  // Each field is optional; a present one must have the right type.
-  auto field = [&](const char* name, auto& out) -> Status {
+  // docs/sensorimotor-log.md: every field's type, then the required ones.
+  const auto text_field = [&](const char* name, std::string* out) -> Status {
     if (!j.contains(name)) return Status::Ok();
-    try {
-      j.at(name).get_to(out);
-    } catch (const nlohmann::json::exception&) {
-      return Status::Corruption(
-          fmt::format("{}: field \"{}\" has the wrong type ({})", path, name, j.at(name).dump()));
+    if (!j.at(name).is_string()) return wrong(name, "a string");
+    *out = j.at(name).get<std::string>();
+    return Status::Ok();
+  };
+  const auto count_field = [&](const char* name, std::uint64_t* out) -> Status {
+    if (!j.contains(name)) return Status::Ok();
+    if (!j.at(name).is_number_unsigned()) return wrong(name, "an integer >= 0");
+    *out = j.at(name).get<std::uint64_t>();
+    return Status::Ok();
+  };
+  const auto names_field = [&](const char* name, std::vector<std::string>* out) -> Status {
+    if (!j.contains(name)) return Status::Ok();
+    const nlohmann::json& a = j.at(name);
+    if (!a.is_array()) return wrong(name, "an array of names");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const nlohmann::json& e = a[i];
+      const nlohmann::json* n = &e;
+      if (e.is_object() && e.contains("name")) n = &e["name"];
+      if (!n->is_string() || n->get_ref<const std::string&>().empty())
+        return Status::Corruption(
+            fmt::format("{}: \"{}\"[{}] is {}: expected a name or {{\"name\": ...}}", path, name, i,
+                        dump_excerpt(e)));
+      const std::string& s = n->get_ref<const std::string&>();
+      if (std::find(out->begin(), out->end(), s) != out->end())
+        return Status::Corruption(
+            fmt::format("{}: \"{}\" names {} twice", path, name, quote_excerpt(s)));
+      out->push_back(s);
     }
     return Status::Ok();
   };
-  for (Status s :
-       {field("robot", sc.robot), field("source", sc.source), field("actions", sc.actions),
-        field("time_step", sc.time_step), field("seed", sc.seed), field("rows", sc.rows),
-        field("horde_file", sc.horde_file)})
+  std::string format, log;
+  std::uint64_t version = 0;
+  for (Status s : {text_field("format", &format), count_field("version", &version),
+                   text_field("log", &log), text_field("robot", &sc.robot),
+                   text_field("source", &sc.source), names_field("sensors", &sc.sensors),
+                   names_field("actions", &sc.actions), count_field("seed", &sc.seed),
+                   count_field("rows", &sc.rows), text_field("horde_file", &sc.horde_file)})
     if (!s.ok()) return s;
-  if (j.contains("sensors") && !j["sensors"].is_array())
+  if (j.contains("time_step")) {
+    const nlohmann::json& ts = j.at("time_step");
+    if (!ts.is_number() || !(ts.get<double>() > 0.0) || !std::isfinite(ts.get<double>()))
+      return wrong("time_step", "a number of seconds > 0");
+    sc.time_step = ts.get<double>();
+  }
+  for (const char* key : {"format", "version", "sensors", "actions", "time_step"})
+    if (!j.contains(key))
+      return Status::Corruption(
+          fmt::format("{}: not a log sidecar: the required field \"{}\" "
+                      "is missing (docs/sensorimotor-log.md)",
+                      path, key));
+  if (format != kSidecarFormat)
     return Status::Corruption(
-        fmt::format("{}: field \"sensors\" has the wrong type ({})", path, j["sensors"].dump()));
-  if (j.contains("sensors"))
-    for (const auto& s : j["sensors"]) {
-      if (s.is_string())
-        sc.sensors.push_back(s.get<std::string>());
-      else if (s.is_object() && s.contains("name") && s["name"].is_string())
-        sc.sensors.push_back(s["name"].get<std::string>());
-      else
-        return Status::Corruption(
-            fmt::format("{}: \"sensors\" holds {}, expected a name or "
-                        "{{\"name\": ...}}",
-                        path, s.dump()));
-    }
+        fmt::format("{}: not a log sidecar: field \"format\" is {}, "
+                    "expected \"{}\"",
+                    path, quote_excerpt(format), kSidecarFormat));
+  if (version != 1)
+    return Status::Corruption(fmt::format(
+        "{}: field \"version\" is {}: this build reads version 1 sidecars", path, version));
   return std::optional<LogSidecar>(std::move(sc));
 }
 
@@ -111,7 +161,7 @@ Status RecordingStream::close() {
   if (Status s = writer_.close(); !s.ok()) return s;
   const StreamInfo& info = inner_.info();
   nlohmann::json j;
-  j["format"] = "horde sensorimotor log sidecar";
+  j["format"] = kSidecarFormat;
   j["version"] = 1;
   j["log"] = std::filesystem::path(path_).filename().string();
   j["robot"] = info.robot;

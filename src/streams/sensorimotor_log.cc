@@ -14,6 +14,8 @@
 #include <unordered_map>
 #include <utility>
 
+#include "horde/streams/json_line.h"
+
 namespace horde {
 
 namespace {
@@ -165,15 +167,26 @@ std::string SensorimotorLogReader::where(std::size_t column) const {
 }
 
 Result<bool> SensorimotorLogReader::advance() {
-  while (std::getline(in_, line_)) {
+  // A line is held whole to be split: one without a '\n' for gigabytes must
+  // not be (docs/sensorimotor-log.md, "Encoding").
+  constexpr std::size_t kMaxLine = std::size_t{16} << 20;
+  for (;;) {
+    std::size_t length = 0;
+    const LineRead got = read_bounded_line(in_, kMaxLine, &line_, &length);
+    if (got == LineRead::kEnd) return false;
+    if (got == LineRead::kError) break;
     ++line_number_;
+    if (got == LineRead::kTooLong)
+      return Status::Corruption(
+          fmt::format("{}:{}: the line is {} bytes long, longer than the "
+                      "limit of {} bytes",
+                      path_, line_number_, length, kMaxLine));
     if (!line_.empty() && line_.back() == '\r') line_.pop_back();
     if (line_number_ == 1 && line_.starts_with("\xEF\xBB\xBF")) line_.erase(0, 3);
     if (std::all_of(line_.begin(), line_.end(), is_blank)) continue;
     return true;
   }
-  if (in_.bad()) return Status::IOError(fmt::format("{}:{}: read error", path_, line_number_ + 1));
-  return false;
+  return Status::IOError(fmt::format("{}:{}: read error", path_, line_number_ + 1));
 }
 
 Status SensorimotorLogReader::split() {

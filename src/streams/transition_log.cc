@@ -10,6 +10,8 @@
 #include <optional>
 #include <string>
 
+#include "horde/streams/json_line.h"
+
 namespace horde::cli {
 
 using nlohmann::json;
@@ -28,84 +30,10 @@ constexpr std::string_view kFields[] = {"x",  "xp", "r", "gamma",  "rho",
 
 // A short rendering of a JSON value for messages.
 std::string show(const json& v) {
-  std::string s = v.dump();
+  std::string s = v.dump(-1, ' ', false, json::error_handler_t::replace);
   if (s.size() > 40) s = s.substr(0, 37) + "...";
   return s;
 }
-
-// The text of a nlohmann exception without its "[json.exception...] parse
-// error at line 1, column N: " prefix (a log line is always "line 1" to it).
-std::string strip_json_prefix(const std::string& what) {
-  std::size_t p = what.find("column ");
-  if (p != std::string::npos) {
-    p = what.find(": ", p);
-    if (p != std::string::npos) return what.substr(p + 2);
-  }
-  p = what.find("] ");
-  return p == std::string::npos ? what : what.substr(p + 2);
-}
-
-// A SAX handler run on a line that failed to parse, to find the top-level
-// field whose value was being read when the parser gave up.
-class FieldFinder final : public nlohmann::json_sax<json> {
- public:
-  bool null() override { return scalar(); }
-  bool boolean(bool) override { return scalar(); }
-  bool number_integer(number_integer_t) override { return scalar(); }
-  bool number_unsigned(number_unsigned_t) override { return scalar(); }
-  bool number_float(number_float_t, const string_t&) override { return scalar(); }
-  bool string(string_t&) override { return scalar(); }
-  bool binary(binary_t&) override { return scalar(); }
-  bool start_object(std::size_t) override { return open(); }
-  bool key(string_t& k) override {
-    if (depth_ == 1) {
-      key_ = k;
-      in_value_ = true;
-    }
-    return true;
-  }
-  bool end_object() override { return close(); }
-  bool start_array(std::size_t) override { return open(); }
-  bool end_array() override { return close(); }
-  bool parse_error(std::size_t position, const std::string&,
-                   const nlohmann::detail::exception& ex) override {
-    position_ = position;
-    message_ = strip_json_prefix(ex.what());
-    overflow_ = ex.id == 406;
-    return false;
-  }
-
-  // The field being read at the error, if the error was inside a value.
-  std::optional<std::string> field() const {
-    if (in_value_ && !key_.empty()) return key_;
-    return std::nullopt;
-  }
-  std::size_t position() const { return position_; }
-  const std::string& message() const { return message_; }
-  bool overflow() const { return overflow_; }
-
- private:
-  // A value at depth 1 that has been read completely ends the field.
-  bool scalar() {
-    if (depth_ == 1) in_value_ = false;
-    return true;
-  }
-  bool open() {
-    ++depth_;
-    return true;
-  }
-  bool close() {
-    if (--depth_ == 1) in_value_ = false;
-    return true;
-  }
-
-  int depth_ = 0;
-  std::string key_;
-  bool in_value_ = false;
-  std::size_t position_ = 0;
-  std::string message_;
-  bool overflow_ = false;
-};
 
 }  // namespace
 
@@ -118,15 +46,20 @@ class TransitionLogReader {
   Status read(std::istream& in, TransitionLog* log) {
     log_ = log;
     std::string text;
-    while (std::getline(in, text)) {
+    for (;;) {
+      std::size_t length = 0;
+      const LineRead got = read_bounded_line(in, kTransitionLogLimits.max_bytes, &text, &length);
+      if (got == LineRead::kEnd) return Status::Ok();
+      if (got == LineRead::kError)
+        return Status::IOError(fmt::format("{}: cannot read after line {}", name_, line_));
       ++line_;
+      if (got == LineRead::kTooLong)
+        return error(fmt::format("the line is {} bytes long, longer than the limit of {} bytes: {}",
+                                 length, kTransitionLogLimits.max_bytes, quote_excerpt(text)));
       if (line_ == 1 && text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);  // UTF-8 BOM
       if (text.find_first_not_of(" \t\r\n") == std::string::npos) continue;
       if (Status s = read_line(text); !s.ok()) return s;
     }
-    if (in.bad() || !in.eof())
-      return Status::IOError(fmt::format("{}: cannot read after line {}", name_, line_));
-    return Status::Ok();
   }
 
  private:
@@ -135,21 +68,6 @@ class TransitionLogReader {
   }
   Status field_error(std::string_view field, std::string_view message) const {
     return error(fmt::format("field \"{}\": {}", field, message));
-  }
-
-  Status diagnose_parse_failure(const std::string& text) const {
-    FieldFinder finder;
-    json::sax_parse(text, &finder);
-    std::string where = fmt::format("at column {}", finder.position());
-    if (finder.overflow()) {
-      const std::string what = fmt::format(
-          "{}: expected a finite number (a JSON number this large is infinite "
-          "in double precision)",
-          finder.message());
-      return finder.field() ? field_error(*finder.field(), what) : error(what);
-    }
-    const std::string what = fmt::format("malformed JSON {}: {}", where, finder.message());
-    return finder.field() ? field_error(*finder.field(), what) : error(what);
   }
 
   // A required or optional number; must be finite.
@@ -252,11 +170,9 @@ class TransitionLogReader {
 
   Status read_line(const std::string& text) {
     json obj;
-    try {
-      obj = json::parse(text);
-    } catch (const json::exception&) {
-      return diagnose_parse_failure(text);
-    }
+    std::string field;
+    if (Status st = parse_json_line(text, kTransitionLogLimits, &obj, &field); !st.ok())
+      return field.empty() ? error(st.message()) : field_error(field, st.message());
     if (!obj.is_object())
       return error(
           fmt::format("expected a JSON object with fields \"x\", \"xp\", \"r\", "

@@ -2,9 +2,12 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <filesystem>
 #include <system_error>
 #include <utility>
@@ -127,6 +130,35 @@ Status write_file_atomically(const std::string& path, std::string_view contents)
   if (!f.ok()) return f.status();
   if (Status s = f.value().write(contents); !s.ok()) return s;
   return f.value().commit();
+}
+
+Result<std::vector<std::string>> remove_stale_temporaries(const std::string& path) {
+  const std::filesystem::path p(path);
+  const std::string prefix = p.filename().string() + ".tmp-";
+  const std::string dir = folder_of(path);
+  std::vector<std::string> removed;
+  std::error_code ec;
+  std::filesystem::directory_iterator it(dir, ec), end;
+  if (ec)
+    return Status::IOError(fmt::format("{}: cannot list folder '{}': {}", path, dir, ec.message()));
+  for (; it != end; it.increment(ec)) {
+    if (ec) break;
+    const std::string name = it->path().filename().string();
+    if (!name.starts_with(prefix)) continue;
+    const std::string digits = name.substr(prefix.size());
+    // A pid_t has at most 10 digits; anything else is not ours to remove.
+    if (digits.empty() || digits.size() > 10 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      continue;
+    const long long pid = std::stoll(digits);
+    if (pid <= 0 || pid > INT32_MAX || pid == ::getpid()) continue;
+    // ESRCH: no such process. EPERM means it runs under another user.
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;
+    if (!it->is_regular_file(ec)) continue;
+    if (::unlink(it->path().c_str()) == 0) removed.push_back(name);
+  }
+  std::sort(removed.begin(), removed.end());
+  return removed;
 }
 
 }  // namespace horde

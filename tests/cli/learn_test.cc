@@ -564,6 +564,20 @@ TEST_F(CliLearnTest, LogWithoutFeaturesNeedsTheFlag) {
   EXPECT_EQ(Doubles(ok["w"]), (std::vector<double>{0, 0}));
 }
 
+// A log naming feature 134,217,727 among a few: without --features the count
+// would be 2^27 (1 GiB of weights for three features); it is refused with the
+// line and field of the index, before anything is allocated.
+TEST_F(CliLearnTest, SparseIndexBeyondTheInferredLimitIsRefused) {
+  const std::string log =
+      "{\"x\": [1], \"xp\": [2], \"r\": 0, \"gamma\": 0.9, \"rho\": 1}\n"
+      "{\"x\": [2], \"xp\": [134217727], \"r\": 1, \"gamma\": 0.9, \"rho\": 1}\n";
+  const CommandResult r = LearnLog(log, "--algorithm td --alpha 0.1");
+  EXPECT_EQ(r.rc, 2) << r.err;
+  EXPECT_NE(r.err.find(":2: field \"xp\": feature index 134217727"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("for 3 distinct features"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--features 134217728"), std::string::npos) << r.err;
+}
+
 // ---- bad lines ----------------------------------------------------------------
 
 struct BadLine {

@@ -314,3 +314,35 @@ CALLS = [lambda: h.step(obs, 0, 0.5), lambda: h.step(obs, 1, 0.5),
     h = horde.Horde(spec=SMALL)  # and a Horde used from one thread is unaffected
     feed(h, random_stream(10))
     assert h.counters["observations"] == 10
+
+
+def test_checks_count_each_demons_quantities_and_unusable_policy_weights():
+    # "double": gamma = 2 x, clamped above 1 where x > 0.5 (4 of the 8 states);
+    # "root": cumulant sqrt(x - 0.5), not finite where x < 0.5 (4 states).
+    # Policy "bad" has weights (x - 99990, 1): negative everywhere, so it is
+    # uniform at every state and each state is counted.
+    spec = dict(SMALL, signal=[{"name": "x"}, {"name": "y"}],
+                policy=SMALL["policy"] + [{"name": "bad",
+                                           "weights": {"left": "x - 99990", "right": 1}}],
+                demon=[
+        {"name": "double", "policy": "u", "features": "f", "cumulant": "x", "gamma": "2 * x",
+         "lambda": 0.5, "learner": {"algorithm": "td", "alpha": 0.05}},
+        {"name": "root", "policy": "u", "features": "f", "cumulant": "sqrt(x - 0.5)",
+         "gamma": 0.5, "lambda": 0.5, "learner": {"algorithm": "td", "alpha": 0.05}},
+    ])
+    h = horde.Horde(spec=spec)
+    for x in [0.6, 0.3, 0.2, 0.7, 0.4, 0.9, 0.8, 0.1]:
+        h.step([x, 0.5], 0, 0.5)
+    double, root = h.checks("double"), h.checks(1)
+    assert double["states"] == 8 and double["valid_steps"] == 8
+    assert double["clamped_gamma"] == 4 and double["clamped_lambda"] == 0
+    assert root["nonfinite_cumulant"] == 4 and root["valid_steps"] == 4
+    assert h.counters["nonfinite_cumulant"] == 4 and h.counters["clamped_gamma"] == 4
+    bad = h.policy_checks("bad")
+    assert bad == {"states": 8, "nonfinite": 0, "negative": 8, "all_zero": 0, "invalid": 8}
+    assert h.policy_checks(0)["states"] == 0  # a fixed policy has nothing to check
+    assert h.counters["invalid_policy"] == 8
+    with pytest.raises(KeyError, match="no policy \"bd\""):
+        h.policy_checks("bd")
+    with pytest.raises(IndexError, match="out of range"):
+        h.policy_checks(7)

@@ -211,6 +211,21 @@ def test_checkpoint_round_trip(tmp_path):
     np.testing.assert_array_equal(a.w, b.w)  # a failed restore changes nothing
 
 
+def test_restore_refuses_a_weight_that_is_not_finite(tmp_path):
+    # Checksums written over a NaN weight agree, yet no learner writes one:
+    # the restore names the section and changes nothing.
+    a = horde.Learner("gtd", N_FEATURES, alpha=0.02, eta=0.5)
+    learn_in_python(a, transition_log(seed=3)[:20])
+    b = horde.Learner("gtd", N_FEATURES, alpha=0.02, eta=0.5)
+    before = b.w.copy()
+    for value in [np.nan, np.inf]:
+        a.w[N_FEATURES - 1] = value
+        a.save(tmp_path / "nan.ckpt")
+        with pytest.raises(horde.CorruptionError, match=r'section "learner/w".*entry 11 of 12'):
+            b.restore(str(tmp_path / "nan.ckpt"))
+        np.testing.assert_array_equal(b.w, before)
+
+
 def flagless(message):
     """A `horde learn` message with the flags written as Python keywords."""
     message = message.strip().removeprefix("horde learn: ").removeprefix("--algorithm: ")

@@ -240,3 +240,34 @@ def test_the_run_releases_the_gil_and_refuses_a_second_thread(hordefile):
         done.set()
         t.join()
     assert seen and all("in use by another thread" in m for m in seen)
+
+
+# Run in a child interpreter so that a run that ignores Ctrl-C fails the test
+# by its timeout instead of hanging the suite.
+INTERRUPTED_RUN = """
+import os, signal, sys, threading
+import horde
+h = horde.Horde(sys.argv[1])
+threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+try:
+    h.run(robot="critterbot", steps=10**9, checkpoint=sys.argv[2])
+except KeyboardInterrupt:
+    print("KeyboardInterrupt", h.counters["observations"])
+"""
+
+
+def test_ctrl_c_stops_a_run_saves_it_and_raises_keyboard_interrupt(hordefile, tmp_path):
+    import os
+    import subprocess
+    import sys
+    p = subprocess.run([sys.executable, "-c", INTERRUPTED_RUN, str(hordefile),
+                        str(tmp_path / "ck")], capture_output=True, text=True, timeout=60,
+                       env=dict(os.environ))
+    assert p.returncode == 0, p.stderr
+    word, observations = p.stdout.split()
+    assert word == "KeyboardInterrupt"
+    assert int(observations) > 0
+    # The checkpoint holds every step learned and resumes.
+    h = horde.Horde(hordefile)
+    s = h.run(robot="critterbot", steps=10, resume=tmp_path / "ck")
+    assert s["resumed_at"] == int(observations)

@@ -86,7 +86,8 @@ TEST(PredictionCsv, AFileThatCannotBeWrittenIsNamed) {
   runner->add_observer(&pred);
   auto s = runner->run(stream);
   ASSERT_FALSE(s.ok());
-  EXPECT_EQ(s.status().message(), dir / "plain/p.csv" + ": cannot open for writing");
+  EXPECT_EQ(s.status().message(),
+            dir / "plain/p.csv" + ": cannot open for writing: Not a directory");
 }
 
 TEST(ReturnsCsv, WritesTheChosenDemonsReturnsAndItsLastStep) {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "horde/run/observers.h"
+#include "horde/run/summary.h"
 #include "run/run_test_util.h"
 #include "support/test_util.h"
 
@@ -119,6 +120,66 @@ TEST(RunReport, AReportWithoutPythonStillHasItsTablesAndSaysWhy) {
   const std::string md = Slurp(dir / "rep/report.md");
   EXPECT_NE(md.find("The plots were not drawn"), std::string::npos) << md;
   EXPECT_NE(md.find("## Demon groups"), std::string::npos);
+}
+
+// A demon whose cumulant is never finite and a policy whose weights are
+// always negative: the end-of-run text names both, and the report lists them
+// in a table and in checks.csv (docs/horde.md, "Values at run time").
+TEST(RunReport, NamesTheDemonsAndPoliciesWhoseValuesWereNeverUsable) {
+  std::string text = testing::kRunHorde;
+  text += R"toml(
+[[policy]]
+name = "bad"
+weights = { left = "a - 99990", right = 1 }
+[[demon]]
+name = "never"
+policy = "bad"
+features = "f"
+cumulant = "sqrt(-1 - a)"
+gamma = 0.7
+learner = { algorithm = "gtd", alpha = 0.05, alpha_h = 0.005 }
+)toml";
+  auto h = MakeHorde(text);
+  ASSERT_NE(h, nullptr);
+  ScriptStream stream(RandomScript(300, 4, false, /*with_gaps=*/false));
+  auto runner = Runner::create(*h, {}).value();
+  ReportCollector collector;
+  runner->add_observer(&collector);
+  auto s = runner->run(stream);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  const std::size_t never = h->spec().find_demon("never");
+  const DemonChecks k = h->checks(never);
+  EXPECT_EQ(k.states, 300u);
+  EXPECT_EQ(k.nonfinite_cumulant, 300u);
+  EXPECT_EQ(k.valid_steps, 0u);
+  EXPECT_EQ(h->checks(0).valid_steps, 300u);  // td_a: its own unit, untouched
+  const PolicyChecks& bad = h->policy_checks(h->spec().find_policy("bad"));
+  EXPECT_EQ(bad.negative, 300u);
+
+  const std::string t = checks_text(*h);
+  EXPECT_NE(t.find("demon \"never\": never learned: its cumulant was never finite (300 steps)"),
+            std::string::npos)
+      << t;
+  EXPECT_NE(t.find("policy \"bad\": weights unusable at 300 of 300 states (0 not finite, 300 "
+                   "negative, 0 all zero); it was uniform there"),
+            std::string::npos)
+      << t;
+  EXPECT_NE(t.find("cumulant not finite 300,"), std::string::npos) << t;
+  EXPECT_EQ(checks_text(*MakeHorde()), "");  // nothing to say: nothing said
+
+  TempFolder dir;
+  setenv("HORDE_PYTHON", "/nonexistent/python3", 1);  // the tables only
+  auto r =
+      write_report({.dir = dir / "rep", .title = "t", .run_json = "{}"}, *h, collector.groups());
+  unsetenv("HORDE_PYTHON");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const std::string csv = Slurp(dir / "rep/checks.csv");
+  EXPECT_NE(csv.find("\ndemon,never,300,0,300,0,0,0,0,0,,,\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\npolicy,bad,300,0,,,,,,,0,300,0\n"), std::string::npos) << csv;
+  EXPECT_EQ(testing::Lines(csv), 3u);
+  const std::string md = Slurp(dir / "rep/report.md");
+  EXPECT_NE(md.find("## Run-time checks"), std::string::npos) << md;
+  EXPECT_NE(md.find("| never | 300 | 0 | 300 |"), std::string::npos) << md;
 }
 
 }  // namespace

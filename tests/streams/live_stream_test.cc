@@ -4,14 +4,17 @@
 // disconnects, bad addresses and the real-time counters.
 #include "horde/streams/live_stream.h"
 
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -557,6 +560,115 @@ TEST(LiveStream, TheTrackWorldMovesWithTheActions) {
   s.reset();
   robot->join();
   EXPECT_EQ(robot->error(), "");
+}
+
+// Writes to `fd` until a write would block: the peer never reads.
+void FillUp(int fd) {
+  const int flags = ::fcntl(fd, F_GETFL);
+  ::fcntl(fd, F_SETFL, flags | O_NONBLOCK);
+  const std::string chunk(4096, 'x');
+  while (::write(fd, chunk.data(), chunk.size()) > 0) {
+  }
+  ::fcntl(fd, F_SETFL, flags);  // blocking again, as a connected socket is
+}
+
+void Drain(int fd) {
+  const int flags = ::fcntl(fd, F_GETFL);
+  ::fcntl(fd, F_SETFL, flags | O_NONBLOCK);
+  char sink[4096];
+  while (::read(fd, sink, sizeof sink) > 0) {
+  }
+}
+
+// A robot that says hello and sends an observation but never reads: horde's
+// action cannot be written. act() must give up after the write deadline and
+// end the stream, naming the robot and the deadline, over a socket (`socket`)
+// or a pipe.
+void ExpectAStalledReaderEndsTheStream(bool socket) {
+  int to_horde[2], from_horde[2];
+  if (socket) {
+    ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, to_horde), 0);
+    from_horde[0] = to_horde[0];  // the robot's end
+    from_horde[1] = to_horde[1];  // horde's end
+  } else {
+    ASSERT_EQ(::pipe(to_horde), 0);
+    ASSERT_EQ(::pipe(from_horde), 0);
+    std::swap(to_horde[0], to_horde[1]);  // [0]: the robot writes, [1]: horde reads
+  }
+  const std::string lines =
+      FakeHello({"ir0", "ir1", "light"}, {"forward", "reverse", "rest"}, 0.1) +
+      "\n{\"type\":\"observation\",\"sensors\":[1,2,3]}\n";
+  ASSERT_EQ(::write(to_horde[0], lines.data(), lines.size()), static_cast<ssize_t>(lines.size()));
+  FillUp(from_horde[1]);
+  std::ostringstream warnings;
+  LiveStreamOptions options = Quiet(warnings);
+  options.write_timeout_s = 0.2;
+  auto s = LiveStream::open_fds(to_horde[1], from_horde[1], "live robot R", options);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  std::vector<double> sensors(3);
+  StreamStep step{.sensors = sensors};
+  ASSERT_TRUE(s.value()->next(step).value());
+  auto acted = std::async(std::launch::async, [&] { return s.value()->act(0, 1.0); });
+  const bool in_time = acted.wait_for(std::chrono::seconds(5)) == std::future_status::ready;
+  if (!in_time) Drain(from_horde[0]);  // lets the write go, and the test fail
+  EXPECT_TRUE(in_time) << "act() blocked on a robot that does not read";
+  EXPECT_TRUE(acted.get().ok());
+  EXPECT_THAT(warnings.str(),
+              HasSubstr("live robot R: the robot read no action for 0.2 s; ending the stream"));
+  EXPECT_FALSE(s.value()->next(step).value());
+  s.value().reset();
+  ::close(to_horde[0]);
+  ::close(to_horde[1]);
+  if (!socket) {  // a socketpair has only the two ends
+    ::close(from_horde[0]);
+    ::close(from_horde[1]);
+  }
+}
+
+TEST(LiveStream, ARobotThatNeverReadsEndsTheStreamAfterTheWriteDeadlineOnASocket) {
+  ExpectAStalledReaderEndsTheStream(/*socket=*/true);
+}
+
+TEST(LiveStream, ARobotThatNeverReadsEndsTheStreamAfterTheWriteDeadlineOnAPipe) {
+  ExpectAStalledReaderEndsTheStream(/*socket=*/false);
+}
+
+TEST(LiveStream, AStopRequestWakesAWaitForTheRobotWhichIsToldGoodbye) {
+  int to_horde[2], from_horde[2];
+  ASSERT_EQ(::pipe(to_horde), 0);
+  ASSERT_EQ(::pipe(from_horde), 0);
+  const std::string hello =
+      FakeHello({"ir0", "ir1", "light"}, {"forward", "reverse", "rest"}, 0.1) + "\n";
+  ASSERT_EQ(::write(to_horde[1], hello.data(), hello.size()), static_cast<ssize_t>(hello.size()));
+  std::ostringstream warnings;
+  LiveStreamOptions options = Quiet(warnings);
+  options.idle_timeout_s = 0;  // the robot is silent, and horde would wait forever
+  std::atomic<int> stop{0};
+  options.stop = &stop;
+  auto s = LiveStream::open_fds(to_horde[0], from_horde[1], "live robot R", options);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  std::vector<double> sensors(3);
+  StreamStep step{.sensors = sensors};
+  std::thread stopper([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    stop.store(15);
+  });
+  auto waited = std::async(std::launch::async, [&] { return s.value()->next(step); });
+  const bool in_time = waited.wait_for(std::chrono::seconds(5)) == std::future_status::ready;
+  if (!in_time) {
+    const std::string bye = "{\"type\":\"bye\"}\n";  // lets next() go, and the test fail
+    EXPECT_EQ(::write(to_horde[1], bye.data(), bye.size()), static_cast<ssize_t>(bye.size()));
+  }
+  stopper.join();
+  EXPECT_TRUE(in_time) << "next() did not wake on the stop request";
+  Result<bool> more = waited.get();
+  ASSERT_TRUE(more.ok()) << more.status().message();
+  EXPECT_FALSE(more.value());
+  s.value().reset();  // says goodbye: the robot is still there
+  char got[64] = {};
+  const ssize_t n = ::read(from_horde[0], got, sizeof got - 1);
+  EXPECT_EQ(std::string(got, n > 0 ? static_cast<std::size_t>(n) : 0), "{\"type\":\"bye\"}\n");
+  for (int fd : {to_horde[0], to_horde[1], from_horde[0], from_horde[1]}) ::close(fd);
 }
 
 }  // namespace

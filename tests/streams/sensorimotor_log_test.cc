@@ -673,3 +673,22 @@ TEST_F(SensorimotorLogTest, Streams100000RowsInConstantMemory) {
 
 }  // namespace
 }  // namespace horde
+
+namespace horde {
+namespace {
+
+// A line is held whole to be split, so one line may not be gigabytes.
+TEST_F(SensorimotorLogTest, ALineLongerThan16MiBIsRefusedWithItsLength) {
+  std::string text = "time,action,b,x\n0,0,1,";
+  text.append(17u << 20, '1');
+  text += "\n0.1,0,1,2\n";
+  const std::string path = WriteFile("long.csv", text);
+  // Opening reads the header and the first row.
+  auto log = SensorimotorLogReader::open(path, SensorimotorLogOptions{.n_actions = 1});
+  ASSERT_FALSE(log.ok());
+  EXPECT_EQ(log.status().message(),
+            path + ":2: the line is 17825798 bytes long, longer than the limit of 16777216 bytes");
+}
+
+}  // namespace
+}  // namespace horde

@@ -42,6 +42,11 @@ namespace horde {
 
 struct HordeOptions {
   std::size_t threads = 1;  // 1 = no pool: everything on the caller's thread
+  // The most bytes the learning state (weights, traces at their bound, online
+  // returns) may take; create() refuses a horde that needs more, before
+  // allocating. 0: the memory available now (MemAvailable in /proc/meminfo;
+  // no limit where it cannot be read). docs/robustness.md.
+  std::size_t memory_limit = 0;
 };
 
 // One unit of work, as `horde check` describes it.
@@ -67,12 +72,47 @@ struct HordeCounters {
   // Summed over the units (docs/horde.md, "Robustness"):
   std::uint64_t nonfinite = 0;  // steps a unit did not learn: C, Z, gamma or lambda not finite
   std::uint64_t clamped = 0;    // gamma or lambda values outside [0, 1], clamped
+  // The run-time checks (DemonChecks, PolicyChecks), summed over the demons
+  // and the policies: a unit's gamma or lambda counts once per demon of it.
+  std::uint64_t nonfinite_cumulant = 0, nonfinite_terminal = 0;
+  std::uint64_t nonfinite_gamma = 0, nonfinite_lambda = 0;
+  std::uint64_t clamped_gamma = 0, clamped_lambda = 0;
+  std::uint64_t invalid_policy = 0;  // states a formula policy's weights were unusable
+};
+
+// The run-time checks of one demon's question (docs/horde.md, "Values at run
+// time"), counted over the states its question was evaluated at: every
+// observation that was not skipped for a missing signal. A demon shares gamma
+// and lambda with the demons of its unit, and a unit learns nothing across a
+// state where any of its demons' quantities is not finite, so `valid_steps`
+// is the unit's. A frozen demon's cumulant and terminal are not evaluated.
+struct DemonChecks {
+  std::uint64_t states = 0;       // states its question was evaluated at
+  std::uint64_t valid_steps = 0;  // of them, every quantity of its unit finite
+  std::uint64_t nonfinite_cumulant = 0, nonfinite_terminal = 0;
+  std::uint64_t nonfinite_gamma = 0, nonfinite_lambda = 0;
+  std::uint64_t clamped_gamma = 0, clamped_lambda = 0;  // outside [0, 1], clamped
+};
+
+// The run-time checks of one policy. A formula policy whose weights at a
+// state are not usable (a weight negative or not finite, or all zero) is the
+// uniform policy at that state, and the state is counted here, once, under
+// the first reason in this order: not finite, negative, all zero. Fixed and
+// demon policies are valid by construction and count nothing.
+struct PolicyChecks {
+  std::uint64_t states = 0;     // states its weights were evaluated at
+  std::uint64_t nonfinite = 0;  // a weight NaN or infinite
+  std::uint64_t negative = 0;   // a weight below 0 (all finite)
+  std::uint64_t all_zero = 0;   // every weight 0
+  std::uint64_t invalid() const { return nonfinite + negative + all_zero; }
 };
 
 class Horde {
  public:
   // Builds the engine: validates the spec, forms the units, allocates every
-  // array. InvalidArgument names the part of the spec that is wrong.
+  // array. InvalidArgument names the part of the spec that is wrong, or the
+  // demon (file:line) whose unit needs the most memory when the whole needs
+  // more than options.memory_limit, with the figures.
   static Result<std::unique_ptr<Horde>> create(const HordeSpec& spec,
                                                const HordeOptions& options = {});
   ~Horde();
@@ -136,6 +176,10 @@ class Horde {
   std::uint64_t frozen_at(std::size_t k) const;
 
   const HordeCounters& counters() const;
+  // The run-time checks of demon k and of policy p (spec().policies).
+  // REQUIRES: k < n_demons(); p < spec().policies.size().
+  DemonChecks checks(std::size_t k) const;
+  const PolicyChecks& policy_checks(std::size_t p) const;
   // The units, for `horde check` and tests.
   std::vector<UnitInfo> units() const;
   // The bytes of weights and traces an update touches on average per step
@@ -153,7 +197,8 @@ class Horde {
   [[nodiscard]] Status save(const std::string& path) const;
   // Replaces all learning state with a checkpoint written by save() from an
   // engine of the same spec. Corruption / InvalidArgument name the file and
-  // what is wrong; on any error this engine is unchanged.
+  // what is wrong (a learner's weight, h or trace that is not finite names
+  // its section); on any error this engine is unchanged.
   [[nodiscard]] Status restore(const std::string& path);
 
  private:

@@ -63,7 +63,7 @@ struct ActionTransition {
   double lambda = 0.0;     // this step's trace-decay parameter
 };
 
-class StateVisitor;  // learner_state.h
+class StateVisitor;  // horde/state/state_visitor.h
 
 template <typename Real>
 class ControlLearner {
@@ -97,7 +97,7 @@ class ControlLearner {
   virtual double max_abs_touched(const ActionTransition& t) const = 0;
 
   // Shows every array of learning state to v, which saves or loads it
-  // (learner_state.h): w here ("w"), and in each learner its trace and h.
+  // (horde/state/state_visitor.h): w here ("w"), and in each learner its trace and h.
   // Loading all of it into a learner made with the same spec and sizes makes
   // its next updates bit-identical to the saved one's. Overrides call this
   // first.

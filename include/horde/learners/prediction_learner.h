@@ -24,7 +24,7 @@
 
 namespace horde {
 
-class StateVisitor;  // learner_state.h
+class StateVisitor;  // horde/state/state_visitor.h
 
 template <typename Real>
 class PredictionLearner {
@@ -60,7 +60,7 @@ class PredictionLearner {
   virtual double max_abs_touched(const Transition& t) const = 0;
 
   // Shows every array of learning state to v, which saves or loads it
-  // (learner_state.h): w here ("w"), and in each learner everything that one
+  // (horde/state/state_visitor.h): w here ("w"), and in each learner everything that one
   // update leaves for the next (traces, h, follow-on traces, previous ratios,
   // scale factors). Loading all of it into a learner made with the same spec
   // and sizes makes its next updates bit-identical to the saved one's.

@@ -23,7 +23,7 @@
 
 namespace horde {
 
-class StateVisitor;  // learner_state.h
+class StateVisitor;  // horde/state/state_visitor.h
 
 // Learner is PredictionLearner or ControlLearner.
 template <template <typename> class Learner, typename Real>

@@ -1,6 +1,6 @@
 // The questions a horde asks, as plain immutable data: what a horde file
 // (docs/horde-file.md) says once it has been parsed, checked and its
-// generators expanded. The engine (horde/horde.h) is built from a HordeSpec;
+// generators expanded. The engine (horde/engine/horde.h) is built from a HordeSpec;
 // learning state lives there, never here.
 //
 // Every reference between parts is already resolved to an index, checked when
@@ -15,6 +15,7 @@
 #ifndef HORDE_QUESTIONS_HORDE_SPEC_H_
 #define HORDE_QUESTIONS_HORDE_SPEC_H_
 
+#include <cmath>
 #include <cstddef>
 #include <limits>
 #include <string>
@@ -65,7 +66,9 @@ struct Expression {
   static Expression constant(double v) {
     Expression e;
     e.value = v;
-    e.text = std::to_string(v);
+    // std::to_string's text, without its printf for the default 0 of every
+    // DemonSpec (four per demon: 14% of loading a generator of 10^6 demons).
+    e.text = v == 0.0 && !std::signbit(v) ? std::string("0.000000") : std::to_string(v);
     return e;
   }
 };
@@ -213,7 +216,8 @@ struct EngineSpec {
   double divergence_threshold = 1e6;  // |w| above this (or not finite) freezes a demon
   double return_epsilon = 1e-3;       // a return closes once the gamma product < this
   // The longest window of an online return when gamma is not a constant < 1;
-  // 0 turns the online check off for such demons.
+  // 0 turns the online check off for such demons. It also caps the horizon a
+  // constant gamma close to 1 needs (docs/online-returns.md).
   std::size_t return_horizon = 10000;
   bool online_returns = true;  // compute and report returns at all
 };

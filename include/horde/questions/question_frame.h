@@ -87,7 +87,9 @@ class SignalFrame {
 };
 
 struct QuestionCounters {
-  std::uint64_t clamped = 0;  // gamma or lambda outside [0, 1], clamped
+  std::uint64_t clamped = 0;         // gamma or lambda outside [0, 1], clamped
+  std::uint64_t clamped_gamma = 0;   // of them, gamma
+  std::uint64_t clamped_lambda = 0;  // of them, lambda
 };
 
 // The question of one demon, or of a group that shares gamma and lambda (and

@@ -39,12 +39,18 @@ Result<std::vector<std::size_t>> select_demons(const HordeSpec& spec,
                                                const std::vector<std::string>& names,
                                                std::string_view field);
 
-// A text file written in 64 KiB pieces: what the CSV observers share.
+// A text file written in 64 KiB pieces: what the CSV observers share. Each
+// piece is whole rows and goes out in one write(2), so a process killed at
+// any moment (a second Ctrl-C, kill -9) leaves whole rows behind.
 class BufferedFile {
  public:
   explicit BufferedFile(std::string path) : path_(std::move(path)) {}
+  ~BufferedFile();
+  BufferedFile(const BufferedFile&) = delete;
+  BufferedFile& operator=(const BufferedFile&) = delete;
   // Opens the file (creating its folder), appending when `append` and it
-  // already holds rows; returns whether it appended. IOError names the file.
+  // already holds rows; returns whether it appended. IOError names the file
+  // and why (a read-only folder, say).
   Result<bool> open(bool append);
   std::string& buffer() { return buffer_; }
   // Writes the buffer out once it holds 64 KiB.
@@ -54,19 +60,38 @@ class BufferedFile {
   Status close();
   const std::string& path() const { return path_; }
 
+  // Rotation, set before open(): once a part holds `bytes` (checked at each
+  // flush, so a part ends with whole rows and exceeds `bytes` by less than
+  // 64 KiB), the next rows go to the next part, which starts with `header`.
+  // The parts of "p.csv" are p.csv, p.1.csv, p.2.csv, ...; an appending
+  // open() goes on in the last that exists. 0: one file.
+  void rotate_every(std::uint64_t bytes, std::string header);
+  std::string part_path(std::size_t k) const;
+
  private:
+  Status open_part(bool append);
+  Status write_out();  // the buffer to the current part
+
   std::string path_;
-  std::ofstream out_;
+  int fd_ = -1;
   std::string buffer_;
+  std::uint64_t rotate_bytes_ = 0;
+  std::uint64_t written_ = 0;  // bytes in the current part
+  std::size_t part_ = 0;
+  std::string header_;
 };
 
 // Each step's predictions of the chosen demons: `step,time,<demon>...` with
 // the time to 17 and predictions to 9 significant digits; empty cells for a
-// skipped observation (no S_t).
+// skipped observation (no S_t). With `every` > 1 only the steps t with
+// t % every == 0 are written (`horde run --out-every`): a long run's file
+// thinned, the rows kept those of the full file.
 class PredictionCsv final : public RunObserver {
  public:
-  PredictionCsv(std::string path, std::vector<std::size_t> demons)
-      : file_(std::move(path)), demons_(std::move(demons)) {}
+  PredictionCsv(std::string path, std::vector<std::size_t> demons, std::uint64_t every = 1)
+      : file_(std::move(path)), demons_(std::move(demons)), every_(every > 0 ? every : 1) {}
+  // Starts a new part of the file every `bytes` (BufferedFile::rotate_every).
+  void rotate_every(std::uint64_t bytes) { rotate_bytes_ = bytes; }
   Status on_start(const RunStart& start) override;
   Status on_step(const RunStep& step) override;
   Status on_end(const RunSummary& summary, const Status& status) override;
@@ -74,6 +99,8 @@ class PredictionCsv final : public RunObserver {
  private:
   BufferedFile file_;
   std::vector<std::size_t> demons_;
+  std::uint64_t every_ = 1;
+  std::uint64_t rotate_bytes_ = 0;
 };
 
 // Every online return of the chosen demons as it closes:

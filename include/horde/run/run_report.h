@@ -76,6 +76,18 @@ Result<std::vector<std::string>> plotted_demons(const HordeSpec& spec,
 std::vector<std::size_t> report_demons(const HordeSpec& spec, std::vector<std::size_t> chosen,
                                        const std::vector<std::string>& plotted, bool plotted_only);
 
+// The demons a run writes (`demons`: names from --demons, empty for those
+// with output = true) and, with a report, the ones it plots (`plot`; unknown
+// names skipped when `lenient`), narrowed by report_demons() when
+// `plotted_only`.
+struct RunDemons {
+  std::vector<std::size_t> written;
+  std::vector<std::string> plotted;
+};
+Result<RunDemons> select_run_demons(const HordeSpec& spec, const std::vector<std::string>& demons,
+                                    const std::vector<std::string>& plot, bool report, bool lenient,
+                                    bool plotted_only);
+
 // run.json: the facts of a run (source, horde file, seed, steps, throughput,
 // counters, memory), as a JSON object's text.
 std::string run_json(const Horde& horde, const StreamInfo& stream, const RunSummary& summary,
@@ -100,6 +112,20 @@ struct ReportInputs {
 // a file cannot be written.
 Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
                                  const GroupErrors& groups);
+
+// The report of a finished run, titled and with run.json from the run's own
+// facts: what `horde run --report DIR` writes once the runner returns.
+struct RunReportRequest {
+  std::string dir;
+  std::string returns_csv;
+  std::optional<std::uint64_t> last_step;
+  std::vector<std::string> plotted;
+  std::uint64_t seed = 0;  // recorded in run.json
+  std::size_t threads = 1;
+};
+Result<std::string> write_run_report(const RunReportRequest& request, const Horde& horde,
+                                     const StreamInfo& stream, const RunSummary& summary,
+                                     const GroupErrors& groups);
 
 }  // namespace horde
 

@@ -30,6 +30,7 @@
 #ifndef HORDE_RUN_RUNNER_H_
 #define HORDE_RUN_RUNNER_H_
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -100,7 +101,10 @@ struct RunSummary {
   std::uint64_t resumed_at = 0;
   double seconds = 0.0;          // wall time of the loop
   bool ended_by_stream = false;  // the stream ended (not the step limit)
-  std::string checkpoint;        // the checkpoint written at the end, if any
+  // Non-zero: the run was asked to stop (RunnerOptions::stop, request_stop())
+  // and ended after a whole step; the value asked with (a signal's number).
+  int stop_signal = 0;
+  std::string checkpoint;  // the checkpoint written at the end, if any
   HordeCounters counters;
   StreamCounters stream;
   std::vector<std::pair<std::string, std::uint64_t>> events;  // the stream's own counts
@@ -155,6 +159,12 @@ struct RunnerOptions {
   // `behaviour` replaces both (not owned).
   std::string behaviour_policy = {};
   Behaviour* behaviour = nullptr;
+  // Checked once per step, before reading S_t (a relaxed load): when it
+  // holds a non-zero value the run ends as if the step limit were reached:
+  // outputs flushed, the checkpoint saved, RunSummary::stop_signal set. The
+  // CLI points it at the flag its signal handlers set
+  // (horde/run/stop_signals.h). Not owned; nullptr: only request_stop().
+  const std::atomic<int>* stop = nullptr;
   // Warnings the runner gives once (a time step that disagrees with the horde
   // file; acting uniformly at random for want of a behaviour). Default: none.
   std::function<void(const std::string&)> warn = {};
@@ -190,6 +200,12 @@ class Runner {
   // a new trajectory.
   Result<RunSummary> run(Stream& stream);
   const RunSummary& last_summary() const;
+
+  // Asks the run in progress (or the next one) to stop after its current
+  // step, as RunnerOptions::stop does; `reason` (non-zero, a signal's number
+  // say) becomes RunSummary::stop_signal. Safe from another thread and from
+  // a signal handler. The request is used up by the run it stops.
+  void request_stop(int reason = -1);
 
  private:
   struct Impl;

@@ -33,6 +33,13 @@ std::string summary_text(const Horde& horde, const StreamInfo& stream, const Run
 // step N and was frozen".
 std::string frozen_text(const Horde& horde, std::string_view prefix);
 
+// The run-time checks' findings (docs/horde.md, "Values at run time"), empty
+// when there are none: one line of totals, then one line per demon whose
+// question was never valid over the run ("demon \"x\": never learned: its
+// cumulant was never finite (N steps)") and per policy whose weights were
+// unusable at some state; at most `max_lines` of each, then a count of the rest.
+std::string checks_text(const Horde& horde, std::size_t max_lines = 20);
+
 // How demon d's returns were counted, in a few words ("on-policy",
 // "off-policy: only returns along which the behaviour followed the target
 // (12 excluded)", ...).

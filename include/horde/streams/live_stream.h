@@ -12,12 +12,14 @@
 #ifndef HORDE_STREAMS_LIVE_STREAM_H_
 #define HORDE_STREAMS_LIVE_STREAM_H_
 
+#include <atomic>
 #include <cstddef>
 #include <iosfwd>
 #include <memory>
 #include <string>
 
 #include "horde/streams/stream.h"
+#include "horde/util/stop.h"
 
 namespace horde {
 
@@ -25,7 +27,15 @@ struct LiveStreamOptions {
   double connect_timeout_s = 10.0;  // to connect and to receive the hello
   // How long next() waits for an observation before ending the stream as
   // disconnected; 0 = forever.
-  double idle_timeout_s = 0.0;
+  double idle_timeout_s = 60.0;
+  // How long act() (and the goodbye) waits for the robot to accept a line
+  // before ending the stream as disconnected; 0 = forever.
+  double write_timeout_s = 5.0;
+  // While this holds a non-zero value, a wait for the robot ends within
+  // 0.1 s and next() returns false (the stream ends; the goodbye is still
+  // sent). Default: the process-wide flag a signal sets (horde/util/stop.h);
+  // nullptr: never.
+  const std::atomic<int>* stop = &stop_flag();
   // Where warnings (malformed lines) go, one line each; nullptr: stderr.
   std::ostream* warnings = nullptr;
   // At most this many warnings are printed; later ones are only counted.

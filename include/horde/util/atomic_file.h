@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "horde/util/status.h"
 
@@ -59,6 +60,13 @@ class AtomicFile {
 
 // Writes `contents` to `path` atomically (AtomicFile).
 [[nodiscard]] Status write_file_atomically(const std::string& path, std::string_view contents);
+
+// Removes the temporaries PATH.tmp-<pid> that processes no longer running
+// left next to `path` (a kill -9 during a write leaves one each time); returns
+// their file names. Only names of exactly that form are touched, never the
+// temporary of a running process (kill(pid, 0) tells) nor this process's own.
+// IOError when the folder cannot be listed.
+Result<std::vector<std::string>> remove_stale_temporaries(const std::string& path);
 
 }  // namespace horde
 

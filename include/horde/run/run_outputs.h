@@ -1,0 +1,61 @@
+// The outputs of a run as `horde run` writes them: each step's predictions
+// (CSV), the completed returns (CSV), the report's collector, the progress
+// line, and the report once the run is done. Each observer is attached to the
+// runner only when its output was asked for, so a run that writes nothing
+// pays nothing for them.
+#ifndef HORDE_RUN_RUN_OUTPUTS_H_
+#define HORDE_RUN_RUN_OUTPUTS_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "horde/run/observers.h"
+#include "horde/run/run_report.h"
+#include "horde/run/runner.h"
+
+namespace horde {
+
+struct RunOutputOptions {
+  std::string predictions;                  // each step's predictions; "" for none
+  std::string returns;                      // each completed return; "" for none
+  std::string report;                       // the report's folder; "" for none
+  std::vector<std::size_t> demons;          // the demons written
+  std::vector<std::string> plotted;         // with a report: the demons plotted
+  std::uint64_t every = 1;                  // write every Nth step's predictions
+  std::uint64_t rotate_bytes = 0;           // start a new part of the predictions every N bytes
+  std::optional<ProgressOptions> progress;  // none: no progress line
+};
+
+// Where the CSVs go when not given: inside the report's folder
+// (predictions.csv, returns.csv), and the returns beside the predictions
+// (OUT.returns.csv).
+void default_output_paths(RunOutputOptions& options);
+
+class RunOutputs {
+ public:
+  explicit RunOutputs(RunOutputOptions options);
+  RunOutputs(const RunOutputs&) = delete;
+  RunOutputs& operator=(const RunOutputs&) = delete;
+
+  void attach(Runner& runner);
+
+  // With a report folder: writes the report of the finished run (see
+  // write_run_report); returns a note to show (why a plot is missing), or
+  // "" . Without one: "".
+  Result<std::string> write_report(const Horde& horde, const StreamInfo& stream,
+                                   const RunSummary& summary, std::uint64_t seed,
+                                   std::size_t threads) const;
+
+ private:
+  RunOutputOptions options_;
+  PredictionCsv predictions_;
+  ReturnsCsv returns_;
+  ReportCollector collector_;
+  ProgressLine progress_;
+};
+
+}  // namespace horde
+
+#endif  // HORDE_RUN_RUN_OUTPUTS_H_
