@@ -111,13 +111,14 @@ class HordeRunSignal : public ::testing::Test {
   // returns its exit status; its stderr is left in err.txt. (A background
   // job of a shell starts with SIGINT ignored: horde must install its own.)
   // With `wait_for`, it also waits for that file to exist.
+  // With `input`, a shell command whose output is piped into horde's stdin.
   int RunAndSignal(const std::string& args, const std::string& signals,
-                   const std::string& wait_for = "") {
+                   const std::string& wait_for = "", const std::string& input = "") {
     const std::string err = Path("err.txt");
     const std::string ready = "grep -q \" steps\" " + err + " 2>/dev/null" +
                               (wait_for.empty() ? "" : " && [ -e " + wait_for + " ]");
-    std::string script = HordeBinary() + " " + args + " 2>" + err + " & pid=$!; i=0; " +
-                         "while ! { " + ready +
+    std::string script = (input.empty() ? "" : input + " | ") + HordeBinary() + " " + args + " 2>" +
+                         err + " & pid=$!; i=0; " + "while ! { " + ready +
                          "; } && [ $i -lt 400 ]; do sleep 0.05; i=$((i+1)); done; ";
     std::istringstream each(signals);
     for (std::string s; each >> s;) script += "kill -" + s + " $pid; ";
@@ -176,6 +177,28 @@ TEST_F(HordeRunSignal, SigtermStopsARunThatSavesAndResumes) {
 }
 TEST_F(HordeRunSignal, SigintStopsARunThatSavesAndResumes) { ExpectAGracefulStop("INT", SIGINT); }
 TEST_F(HordeRunSignal, SighupStopsARunThatSavesAndResumes) { ExpectAGracefulStop("HUP", SIGHUP); }
+
+// A log replay stopped by a signal saves what it learned from the rows read.
+// The log is an endless stream on stdin, so the signal always comes mid-run.
+TEST_F(HordeRunSignal, ALogReplayStoppedBySigtermSavesAndResumes) {
+  std::ofstream(Path("log.sh"))
+      << "awk 'BEGIN { print \"time,action,b,ir0\"; "
+         "for (i = 1; ; i++) printf \"%.1f,forward,1,%d\\n\", i / 10, i % 256 }'\n";
+  const std::string args = "run " + Path("robot.toml") + " --log /dev/stdin --progress 0.05 " +
+                           "--checkpoint " + Path("ck") + " --out " + Path("p.csv");
+  EXPECT_EQ(RunAndSignal(args, "TERM", "", "sh " + Path("log.sh")), 128 + SIGTERM);
+  const std::string err = Slurp(Path("err.txt"));
+  EXPECT_NE(err.find("stopped by SIGTERM after "), std::string::npos) << err;
+  EXPECT_NE(err.find("the state is saved to " + Path("ck/horde.ckpt")), std::string::npos) << err;
+  ExpectWholeRows(Slurp(Path("p.csv")));
+  std::string out, err2;
+  ASSERT_EQ(RunCommand(HordeBinary() + " run " + Path("robot.toml") +
+                           " --robot critterbot --steps 10 --quiet --resume " + Path("ck"),
+                       &out, &err2),
+            0)
+      << err2;
+  EXPECT_NE(out.find("(10 learned from this run)"), std::string::npos) << out;
+}
 
 TEST_F(HordeRunSignal, WithoutACheckpointFolderTheLossIsSaid) {
   EXPECT_EQ(RunAndSignal("run " + Path("robot.toml") +
