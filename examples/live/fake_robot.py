@@ -3,8 +3,11 @@
 
 A one-dimensional robot on a 1 m track drives toward a wall. It has a front
 IR proximity sensor ("ir0", 0..255, rising steeply near the wall), a bump
-sensor, its position and its wheel velocity, and the three actions of the
-Horde paper's first experiment: forward, reverse, rest.
+sensor, its position, its velocity, and its wheel's velocity as the
+Critterbot's front-left wheel reads it ("wheel0_velocity", rad/s, negative
+driving forward), and the three actions of the Horde paper's first
+experiment: forward, reverse, rest. The sensor names are those of
+examples/hordes/time_to_obstacle.toml, whose behaviour runs on it as it is.
 
 It is the TCP server; horde connects to it:
 
@@ -18,8 +21,9 @@ stdin/stdout instead (horde's --live stdio):
 
 --behaviour says who chooses the actions: "horde" (the default: the robot does
 what each answer says), "cycle" (the robot drives forward until the IR reading
-passes 240 or it bumps, reverses for 1 s, rests for 0.5 s, and again: the
-paper's kind of behaviour, sent with b = 1) or "random" (uniform, b = 1/3).
+passes NEAR_WALL, 250, where the time-to-obstacle demon's question ends, or
+it bumps, reverses for 1 s, rests for 0.5 s, and again: the paper's kind of
+behaviour, sent with b = 1) or "random" (uniform, b = 1/3).
 
 Only the Python standard library is used.
 """
@@ -36,7 +40,7 @@ import subprocess
 import sys
 import time
 
-SENSORS = ["ir0", "bump", "position", "velocity"]
+SENSORS = ["ir0", "bump", "position", "velocity", "wheel0_velocity"]
 ACTIONS = ["forward", "reverse", "rest"]
 FORWARD, REVERSE, REST = range(3)
 
@@ -45,6 +49,11 @@ SPEED = 0.3        # m/s commanded by forward / reverse
 TAU = 0.1          # s, the wheels' first-order response
 IR_RANGE = 0.2     # m, the IR reading's decay length
 IR_NOISE = 1.5     # sd of the IR reading's noise
+WHEEL_RADIUS = 0.035  # m, the Critterbot's: 0.3 m/s is 8.6 rad/s
+# The "cycle" behaviour reverses once ir0 passes this: the reading at which
+# examples/hordes/time_to_obstacle.toml's demon ends (gamma = "ir0 <= 250"),
+# so that each forward run ends where the question does.
+NEAR_WALL = 250
 
 
 class Robot:
@@ -72,7 +81,7 @@ class Robot:
     def sensors(self):
         ir = 255.0 * math.exp(-(TRACK - self.x) / IR_RANGE) + self.rng.gauss(0.0, IR_NOISE)
         return [round(min(max(ir, 0.0), 255.0), 3), self.bump, round(self.x, 6),
-                round(self.v, 6)]
+                round(self.v, 6), round(-self.v / WHEEL_RADIUS, 6)]
 
 
 class Cycle:
@@ -84,7 +93,7 @@ class Cycle:
         self.phase, self.left = FORWARD, 0
 
     def choose(self, sensors):
-        if self.phase == FORWARD and (sensors[0] > 240 or sensors[1] > 0):
+        if self.phase == FORWARD and (sensors[0] > NEAR_WALL or sensors[1] > 0):
             self.phase, self.left = REVERSE, self.reverse_steps
         elif self.phase != FORWARD:
             self.left -= 1

@@ -9,6 +9,7 @@
 
 #include "horde/engine/horde.h"
 #include "horde/questions/horde_file.h"
+#include "horde/run/sources.h"
 
 namespace horde::cli {
 namespace {
@@ -29,6 +30,7 @@ const char* kind_name(const DemonSpec& d) {
 struct CheckFlags {
   std::string path;
   std::uint64_t memory_limit = 0;  // bytes; 0: the memory available
+  std::string robot;               // a simulated robot the file must fit, or ""
 };
 
 int run_check(const CheckFlags& flags) {
@@ -45,11 +47,24 @@ int run_check(const CheckFlags& flags) {
   }
   const HordeSpec& s = spec.value();
   const Horde& h = *horde.value();
+  if (!flags.robot.empty()) {
+    // The checks `horde run --robot` makes before its first step: the same
+    // code, so that check and run cannot disagree.
+    auto stream = open_source({.robot = flags.robot, .steps = 1}, s);
+    if (!stream.ok()) {
+      print_error("check", stream.status().message());
+      return exit_code_for(stream.status());
+    }
+  }
   std::cout << fmt::format(
       "{}: {} demons, {} signals ({} sensors), {} actions, {} policies, "
       "time step {} s, {} weights\n",
       path, s.demons.size(), s.signals.size(), h.sensors().size(), s.actions.size(),
       s.policies.size(), s.time_step, s.engine.double_precision ? "double" : "float");
+  if (!flags.robot.empty())
+    std::cout << fmt::format(
+        "fits the {}: it has every sensor the file reads, its actions and its time step\n",
+        flags.robot);
   std::cout << "\nfeature sets\n";
   for (const FeatureSetSpec& f : s.feature_sets) {
     auto set = FeatureSet::create(f.config);
@@ -110,6 +125,9 @@ Subcommand add_check_command(CLI::App& app) {
                   "refuse a horde whose weights, traces and online returns need more than this "
                   "(bytes, or with a unit: 512MB, 64GB; default: the memory available now)")
       ->transform(CLI::AsSizeValue(false));
+  cmd->add_option("--robot", flags->robot,
+                  "also check the file against this simulated robot (`horde robots` lists them): "
+                  "its sensors, actions and time step");
   return {cmd, [flags] { return run_check(*flags); }};
 }
 

@@ -68,7 +68,8 @@ int run(RunFlags f) {
                            .report = f.report,
                            .every = f.out_every,
                            .rotate_bytes = std::uint64_t{f.rotate_mb} * 1000000};
-  default_output_paths(outputs);
+  if (const std::string moved = default_output_paths(outputs); !moved.empty())
+    std::cerr << "horde run: " << moved << "\n";
   if (Status s = check_outputs_spare_log(f.log, {outputs.predictions, outputs.returns}, f.record);
       !s.ok())
     return fail(s);
@@ -129,13 +130,12 @@ int run(RunFlags f) {
   std::ostream& out = f.live == "stdio" ? std::cerr : std::cout;
   out << summary_text(horde, stream.info(), s,
                       {.threads = f.threads, .live = !f.live.empty(), .demons = outputs.demons});
-  const bool simulated = f.log.empty() && f.live.empty();
-  auto r = run_outputs.write_report(horde, stream.info(), s,
-                                    simulated ? f.seed : stream.info().seed, f.threads);
+  const std::uint64_t seed = f.log.empty() && f.live.empty() ? f.seed : stream.info().seed;
+  auto r = run_outputs.write_report(horde, stream.info(), s, seed, f.threads);
   if (!r.ok()) return fail(r.status());
   if (!r.value().empty()) std::cerr << "horde run: " << r.value() << "\n";
   if (!f.report.empty())
-    out << "report: " << (std::filesystem::path(f.report) / "report.md").string() << "\n";
+    out << "report: " << (std::filesystem::path(outputs.report) / "report.md").string() << "\n";
   std::cerr << frozen_text(horde, "horde run");
   if (s.stop_signal > 0) return stop_exit_code(s.stop_signal);
   return horde.counters().frozen > 0 ? kExitDiverged : kExitOk;

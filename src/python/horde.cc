@@ -12,6 +12,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -295,6 +296,20 @@ class PyHorde {
     const auto n = static_cast<py::ssize_t>(rows.size());
     py::array_t<std::int64_t> demon(n), t(n), closed(n);
     py::array_t<double> prediction(n), ret(n), weight(n);
+    // Which rows the demon's return_stats count: a matched-only demon
+    // excludes a return along which the behaviour left the target (weight
+    // 0), and no demon counts a prediction or return that is not finite.
+    py::array_t<bool> excluded(n), counted(n);
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const DemonSpec& d = spec().demons[rows[k].demon];
+      const bool out = d.returns == OffPolicyReturn::kMatchedOnly && rows[k].weight == 0.0;
+      const double target = d.returns == OffPolicyReturn::kImportanceSampled
+                                ? std::min(rows[k].weight, d.return_weight_cap) * rows[k].ret
+                                : rows[k].ret;
+      excluded.mutable_data()[k] = out;
+      counted.mutable_data()[k] =
+          !out && std::isfinite(rows[k].prediction) && std::isfinite(target);
+    }
     for (std::size_t k = 0; k < rows.size(); ++k) {
       demon.mutable_data()[k] = static_cast<std::int64_t>(rows[k].demon);
       t.mutable_data()[k] = static_cast<std::int64_t>(rows[k].t);
@@ -311,6 +326,8 @@ class PyHorde {
     d["prediction"] = prediction;
     d["return"] = ret;
     d["weight"] = weight;
+    d["excluded"] = excluded;
+    d["counted"] = counted;
     return d;
   }
 
@@ -562,8 +579,18 @@ b(A_t|S_t) in (0, 1].)")
           py::arg("demon"), "The online check of a demon: count, mse, mean error, ...")
       .def(
           "return_summary",
-          [](const PyHorde& h, py::handle d) { return h.horde().return_summary(h.demon_index(d)); },
-          py::arg("demon"))
+          [](const PyHorde& h, py::handle d) {
+            // The engine's line numbers the demon within its unit; a user
+            // knows it by name.
+            const std::size_t k = h.demon_index(d);
+            std::string line = h.horde().return_summary(k);
+            const std::size_t colon = line.find(": ");
+            const std::string rest = colon == std::string::npos ? line : line.substr(colon + 2);
+            return fmt::format("demon \"{}\": {}", h.spec().demons[k].name, rest);
+          },
+          py::arg("demon"),
+          "The online check of a demon as one line, naming it and saying how off-policy "
+          "returns were treated.")
       .def(
           "frozen",
           [](const PyHorde& h, py::handle d) { return h.horde().frozen(h.demon_index(d)); },
@@ -577,7 +604,8 @@ b(A_t|S_t) in (0, 1].)")
            "close, for completed_returns().")
       .def("completed_returns", &PyHorde::completed_returns,
            "The returns closed since the last call, as arrays: demon, t, closed_at, prediction "
-           "(made at t), return, weight.")
+           "(made at t), return, weight, excluded (a matched-only demon's return along which the "
+           "behaviour left the target) and counted (in return_stats).")
       .def_property_readonly("counters",
                              [](const PyHorde& h) {
                                const HordeCounters& c = h.horde().counters();

@@ -149,6 +149,13 @@ LearnerSpec read_learner(const TableReader& dr, const DemonSpec& d) {
     if (!(eta >= 0)) r.fail_at("eta", "expected a number >= 0");
     spec.params.alpha_h = eta * spec.params.alpha;
   }
+  // alpha_h has no default that suits every problem, and 0 would freeze h at
+  // zero and silently make a gradient learner a TD learner; the same words as
+  // `horde learn` and the Python module.
+  if (uses_param(*info, "alpha_h") && !r.has("alpha_h") && !r.has("eta"))
+    r.fail_here(fmt::format(
+        "algorithm {} needs the step size of h: give eta (alpha_h = eta * alpha) or alpha_h",
+        info->name));
   spec.trace = read_trace(r);
   if (Status s = validate(spec); !s.ok()) {
     const std::string_view key = key_of_message(r, s.message());

@@ -204,7 +204,10 @@ Status ReportCollector::on_step(const RunStep& step) {
 }
 
 Status ReportCollector::on_end(const RunSummary& summary, const Status& /*status*/) {
-  if (groups_) groups_->sample(*horde_, summary.counters.observations);
+  if (groups_) {
+    groups_->sample(*horde_, summary.counters.observations);
+    groups_->finish(*horde_);
+  }
   return Status::Ok();
 }
 

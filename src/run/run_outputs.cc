@@ -1,6 +1,10 @@
 #include "horde/run/run_outputs.h"
 
+#include <fmt/format.h>
+
+#include <cstdint>
 #include <filesystem>
+#include <system_error>
 #include <utility>
 
 namespace horde {
@@ -10,13 +14,44 @@ std::string in_dir(const std::string& dir, const char* name) {
   return (std::filesystem::path(dir) / name).string();
 }
 
+// The files a run writes into its report folder that a later run would
+// write over.
+bool holds_a_report(const std::filesystem::path& dir) {
+  std::error_code ec;
+  for (const char* name : {"report.md", "predictions.csv", "returns.csv"})
+    if (std::filesystem::exists(dir / name, ec)) return true;
+  return false;
+}
+
 }  // namespace
 
-void default_output_paths(RunOutputOptions& o) {
+std::string unused_report_dir(const std::string& dir) {
+  if (!holds_a_report(dir)) return dir;
+  // "horde-run/" and "horde-run" name the same folder: number its name.
+  std::string base = std::filesystem::path(dir).lexically_normal().string();
+  while (base.size() > 1 && base.back() == '/') base.pop_back();
+  for (std::uint64_t n = 2;; ++n) {
+    std::string candidate = fmt::format("{}-{}", base, n);
+    if (!holds_a_report(candidate)) return candidate;
+  }
+}
+
+std::string default_output_paths(RunOutputOptions& o) {
+  std::string note;
+  if (!o.report.empty()) {
+    std::string dir = unused_report_dir(o.report);
+    if (dir != o.report)
+      note = fmt::format(
+          "{} holds an earlier run's report, which is kept: this run's report goes to {} "
+          "(give --report DIR for another folder)",
+          o.report, dir);
+    o.report = std::move(dir);
+  }
   if (!o.report.empty() && o.predictions.empty())
     o.predictions = in_dir(o.report, "predictions.csv");
   if (!o.report.empty() && o.returns.empty()) o.returns = in_dir(o.report, "returns.csv");
   if (!o.predictions.empty() && o.returns.empty()) o.returns = o.predictions + ".returns.csv";
+  return note;
 }
 
 RunOutputs::RunOutputs(RunOutputOptions options)

@@ -53,10 +53,34 @@ double mean(const std::vector<double>& v) {
 // One demon's row of demons.csv, and the numbers the report reads from it.
 struct DemonRow {
   std::string csv;
-  double rmse = 0.0, nrmse = kNaN, mean_prediction = 0.0, mean_return = 0.0;
+  double rmse = 0.0, nrmse = kNaN, final_nrmse = kNaN, mean_prediction = 0.0, mean_return = 0.0;
   std::uint64_t returns = 0;
   bool frozen = false;
+  std::string evaluation;  // how it was judged, or why it was not
 };
+
+// How a demon was judged, or why not (the report's table and the verdict).
+std::string evaluation_of(const Horde& horde, std::size_t d) {
+  const HordeSpec& spec = horde.spec();
+  const DemonSpec& ds = spec.demons[d];
+  const ReturnStats& r = horde.return_stats(d);
+  if (horde.frozen(d)) return fmt::format("not evaluated: frozen at step {}", horde.frozen_at(d));
+  if (!spec.engine.online_returns) return "not evaluated: online returns off";
+  if (r.count == 0)
+    return ds.kind == DemonSpec::Kind::kControl || ds.policy != spec.behaviour
+               ? "not evaluated: no counted return (the behaviour never followed its target to "
+                 "the end of a return)"
+               : "not evaluated: no return completed";
+  if (!std::isfinite(nrmse(r)))
+    return r.count < 2 ? "not evaluated: one counted return"
+                       : "not evaluated: constant returns (NRMSE undefined)";
+  if (ds.kind == DemonSpec::Kind::kPrediction && ds.policy == spec.behaviour)
+    return "counted returns (on-policy)";
+  return ds.returns == OffPolicyReturn::kImportanceSampled
+             ? "importance-sampled returns (off-policy)"
+             : "counted returns (off-policy: only where the behaviour followed the target; "
+               "biased to short returns)";
+}
 
 DemonRow demon_row(const Horde& horde, const GroupErrors& groups, std::size_t d) {
   const DemonSpec& ds = horde.spec().demons[d];
@@ -64,12 +88,16 @@ DemonRow demon_row(const Horde& horde, const GroupErrors& groups, std::size_t d)
   const double var = r.mean_return_sq - r.mean_return * r.mean_return;
   const double nr = nrmse(r);
   DemonRow row;
-  row.csv = fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", ds.name, groups.group_of(d),
+  const double fin = groups.final_nrmse(d);
+  row.evaluation = evaluation_of(horde, d);
+  row.csv = fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", ds.name, groups.group_of(d),
                         ds.kind == DemonSpec::Kind::kControl ? "control" : "prediction",
                         ds.learner.algorithm, r.count, g6(std::sqrt(r.mse)),
                         std::isfinite(nr) ? g6(nr) : std::string(), g6(r.mean_return),
                         g6(std::sqrt(std::max(0.0, var))), g6(r.mean_prediction), g6(r.mean_error),
-                        horde.frozen(d) ? std::to_string(horde.frozen_at(d)) : std::string());
+                        horde.frozen(d) ? std::to_string(horde.frozen_at(d)) : std::string(),
+                        std::isfinite(fin) ? g6(fin) : std::string(), csv_quote(row.evaluation));
+  row.final_nrmse = std::isfinite(fin) ? as_written(fin) : kNaN;
   row.rmse = as_written(std::sqrt(r.mse));
   row.nrmse = std::isfinite(nr) ? as_written(nr) : kNaN;
   row.mean_prediction = as_written(r.mean_prediction);
@@ -77,6 +105,32 @@ DemonRow demon_row(const Horde& horde, const GroupErrors& groups, std::size_t d)
   row.returns = r.count;
   row.frozen = horde.frozen(d);
   return row;
+}
+
+// One line on how the demons were judged: "1099 demons: 1061 evaluated by
+// counted returns, median final NRMSE 0.31; 3 frozen; 35 not evaluated (...)".
+std::string verdict_line(const std::vector<DemonRow>& rows) {
+  std::vector<double> fin;
+  std::size_t evaluated = 0, frozen = 0;
+  std::map<std::string, std::size_t> why;
+  for (const DemonRow& r : rows) {
+    if (r.frozen) {
+      ++frozen;
+    } else if (r.evaluation.rfind("not evaluated: ", 0) == 0) {
+      std::string reason = r.evaluation.substr(15);
+      reason = reason.substr(0, reason.find(" ("));
+      ++why[reason];
+    } else {
+      ++evaluated;
+      if (std::isfinite(r.final_nrmse)) fin.push_back(r.final_nrmse);
+    }
+  }
+  std::string line =
+      fmt::format("{} demons: {} evaluated by their returns", rows.size(), evaluated);
+  if (!fin.empty()) line += fmt::format(", median final NRMSE {:.3g}", median(fin));
+  if (frozen > 0) line += fmt::format("; {} frozen", frozen);
+  for (const auto& [reason, n] : why) line += fmt::format("; {} {}", n, reason);
+  return line;
 }
 
 // run.json's facts as the first table of report.md, in this order.
@@ -169,55 +223,109 @@ GroupErrors::GroupErrors(const Horde& horde) {
   const std::size_t n = spec.demons.size();
   count_.assign(n, 0.0);
   sse_.assign(n, 0.0);
-  sum_g_.assign(n, 0.0);
-  sum_g2_.assign(n, 0.0);
-  csv_ = "step,group,label,returns,rmse,nrmse\n";
+  final_nrmse_.assign(n, kNaN);
   has_nrmse_.assign(labels_.size(), false);
+  csv_ = "step,group,label,returns,rmse,nrmse\n";
 }
 
 void GroupErrors::sample(const Horde& horde, std::uint64_t step, bool record) {
-  const std::size_t ng = labels_.size();
-  // Scratch per group, sized once: sampling runs inside the step loop.
-  std::vector<double>& returns = g_returns_;
-  std::vector<double>& rmse = g_rmse_;
-  std::vector<double>& nr = g_nrmse_;
-  std::vector<std::size_t>& n_rmse = g_n_rmse_;
-  std::vector<std::size_t>& n_nr = g_n_nrmse_;
-  returns.assign(ng, 0.0);
-  rmse.assign(ng, 0.0);
-  nr.assign(ng, 0.0);
-  n_rmse.assign(ng, 0);
-  n_nr.assign(ng, 0);
-  for (std::size_t d = 0; d < group_of_.size(); ++d) {
+  const std::size_t n = group_of_.size();
+  if (record) {
+    steps_.push_back(step);
+    win_n_.resize(win_n_.size() + n, 0.0);
+    win_sse_.resize(win_sse_.size() + n, 0.0);
+  }
+  double* wn = record ? win_n_.data() + win_n_.size() - n : nullptr;
+  double* ws = record ? win_sse_.data() + win_sse_.size() - n : nullptr;
+  for (std::size_t d = 0; d < n; ++d) {
     const ReturnStats& r = horde.return_stats(d);
-    const double c = static_cast<double>(r.count);
-    const double sse = r.mse * c, sg = r.mean_return * c, sg2 = r.mean_return_sq * c;
-    const double dc = c - count_[d];
-    const double dsse = sse - sse_[d], dg = sg - sum_g_[d], dg2 = sg2 - sum_g2_[d];
-    count_[d] = c, sse_[d] = sse, sum_g_[d] = sg, sum_g2_[d] = sg2;
-    const std::size_t g = group_of_[d];
-    returns[g] += dc;
-    if (dc < 1.0 || horde.frozen(d)) continue;
-    const double mse = std::max(0.0, dsse / dc);
-    rmse[g] += std::sqrt(mse);
-    ++n_rmse[g];
-    const double mean = dg / dc, var = dg2 / dc - mean * mean;
-    if (dc >= 2.0 && var > 1e-12 * std::max(1.0, dg2 / dc)) {
-      nr[g] += std::sqrt(mse / var);
-      ++n_nr[g];
+    const double c = static_cast<double>(r.count), sse = r.mse * c;
+    if (record) {
+      wn[d] = c - count_[d];
+      ws[d] = std::max(0.0, sse - sse_[d]);
+    }
+    count_[d] = c;
+    sse_[d] = sse;
+  }
+  if (steps_.size() <= kMaxSamples) return;
+  // Merge adjacent windows: each then spans twice the steps.
+  const std::size_t m = steps_.size() / 2, odd = steps_.size() % 2;
+  for (std::size_t w = 0; w < m; ++w) {
+    steps_[w] = steps_[2 * w + 1];
+    for (std::size_t d = 0; d < n; ++d) {
+      win_n_[w * n + d] = win_n_[2 * w * n + d] + win_n_[(2 * w + 1) * n + d];
+      win_sse_[w * n + d] = win_sse_[2 * w * n + d] + win_sse_[(2 * w + 1) * n + d];
     }
   }
-  if (!record) return;
-  for (std::size_t g = 0; g < ng; ++g) {
-    if (returns[g] == 0.0) continue;
-    if (n_nr[g] > 0 && !has_nrmse_[g]) {
-      has_nrmse_[g] = true;
-      ++groups_with_nrmse_;
+  if (odd) {  // the last window stays as it is
+    steps_[m] = steps_.back();
+    std::copy_n(win_n_.end() - static_cast<std::ptrdiff_t>(n), n, win_n_.begin() + m * n);
+    std::copy_n(win_sse_.end() - static_cast<std::ptrdiff_t>(n), n, win_sse_.begin() + m * n);
+  }
+  steps_.resize(m + odd);
+  win_n_.resize((m + odd) * n);
+  win_sse_.resize((m + odd) * n);
+}
+
+void GroupErrors::finish(const Horde& horde) {
+  const std::size_t n = group_of_.size(), ng = labels_.size(), nw = steps_.size();
+  // Each demon's fixed normaliser: the deviation of all its returns.
+  std::vector<double> scale(n, kNaN);
+  for (std::size_t d = 0; d < n; ++d) {
+    const ReturnStats& r = horde.return_stats(d);
+    const double var = r.mean_return_sq - r.mean_return * r.mean_return;
+    if (r.count >= 2 && var > 1e-12 * std::max(1.0, r.mean_return_sq)) scale[d] = std::sqrt(var);
+  }
+  csv_ = "step,group,label,returns,rmse,nrmse\n";
+  groups_with_nrmse_ = 0;
+  has_nrmse_.assign(ng, false);
+  std::vector<bool>& has_nrmse = has_nrmse_;
+  std::vector<double> returns(ng), rmse(ng), nr(ng);
+  std::vector<std::size_t> n_rmse(ng), n_nr(ng);
+  for (std::size_t w = 0; w < nw; ++w) {
+    std::fill(returns.begin(), returns.end(), 0.0);
+    std::fill(rmse.begin(), rmse.end(), 0.0);
+    std::fill(nr.begin(), nr.end(), 0.0);
+    std::fill(n_rmse.begin(), n_rmse.end(), 0);
+    std::fill(n_nr.begin(), n_nr.end(), 0);
+    for (std::size_t d = 0; d < n; ++d) {
+      const double c = win_n_[w * n + d];
+      const std::size_t g = group_of_[d];
+      returns[g] += c;
+      if (c < 1.0 || horde.frozen(d)) continue;
+      const double e = std::sqrt(win_sse_[w * n + d] / c);
+      rmse[g] += e;
+      ++n_rmse[g];
+      if (std::isfinite(scale[d])) {
+        nr[g] += e / scale[d];
+        ++n_nr[g];
+      }
     }
-    csv_ += fmt::format(
-        "{},{},{},{:.0f},{:.6g},{}\n", step, g, csv_quote(labels_[g]), returns[g],
-        n_rmse[g] ? rmse[g] / static_cast<double>(n_rmse[g]) : 0.0,
-        n_nr[g] ? fmt::format("{:.6g}", nr[g] / static_cast<double>(n_nr[g])) : std::string());
+    for (std::size_t g = 0; g < ng; ++g) {
+      if (returns[g] == 0.0) continue;
+      if (n_nr[g] > 0 && !has_nrmse[g]) {
+        has_nrmse[g] = true;
+        ++groups_with_nrmse_;
+      }
+      csv_ += fmt::format(
+          "{},{},{},{:.0f},{:.6g},{}\n", steps_[w], g, csv_quote(labels_[g]), returns[g],
+          n_rmse[g] ? rmse[g] / static_cast<double>(n_rmse[g]) : 0.0,
+          n_nr[g] ? fmt::format("{:.6g}", nr[g] / static_cast<double>(n_nr[g])) : std::string());
+    }
+  }
+  // The last 10 % of the run: the windows that end after 90 % of its steps.
+  const std::uint64_t last = nw > 0 ? steps_.back() : 0;
+  const std::uint64_t from = last - last / 10;
+  for (std::size_t d = 0; d < n; ++d) {
+    double c = 0.0, sse = 0.0;
+    for (std::size_t w = 0; w < nw; ++w)
+      if (steps_[w] > from || (w + 1 == nw)) {
+        c += win_n_[w * n + d];
+        sse += win_sse_[w * n + d];
+      }
+    final_nrmse_[d] = c >= 1.0 && !horde.frozen(d) && std::isfinite(scale[d])
+                          ? std::sqrt(sse / c) / scale[d]
+                          : kNaN;
   }
 }
 
@@ -337,7 +445,7 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
   // The tables: every demon, the groups, each group's error over the run.
   std::string demons =
       "demon,group,kind,learner,returns,rmse,nrmse,mean_return,std_return,"
-      "mean_prediction,bias,frozen_at\n";
+      "mean_prediction,bias,frozen_at,final_nrmse,evaluation\n";
   std::vector<DemonRow> rows;
   for (std::size_t d = 0; d < spec.demons.size(); ++d) {
     rows.push_back(demon_row(horde, groups, d));
@@ -350,13 +458,13 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
     ++g_size[g];
     g_returns[g] += rows[d].returns;
     g_frozen[g] += rows[d].frozen ? 1 : 0;
-    if (!std::isnan(rows[d].nrmse)) g_nrmse[g].push_back(rows[d].nrmse);
+    if (!std::isnan(rows[d].final_nrmse)) g_nrmse[g].push_back(rows[d].final_nrmse);
     if (rows[d].returns > 0) g_rmse[g].push_back(rows[d].rmse);
   }
   std::string group_labels = "group,label,demons\n";
   Table final_errors(
       {"group", "label", "demons", "returns", "mean_rmse", "median_nrmse", "frozen"});
-  Table group_md({"group", "demons", "returns", "mean RMSE", "median NRMSE", "frozen"});
+  Table group_md({"group", "demons", "returns", "mean RMSE", "median final NRMSE", "frozen"});
   std::size_t n_final = 0;
   for (std::size_t g = 0; g < ng; ++g) {
     group_labels += fmt::format("{},{},{}\n", g, csv_quote(groups.label(g)), g_size[g]);
@@ -378,6 +486,8 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
     if (Status s = report.write_text(name, *text); !s.ok()) return s;
   if (Status s = report.write_csv("final_errors.csv", final_errors); !s.ok()) return s;
 
+  const std::string verdict = verdict_line(rows);
+  report.text("**" + verdict + ".**");
   report.text(facts_markdown(in.run_json));
   report.text(kExplanation);
 
@@ -413,26 +523,51 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
     report.plot(std::move(fig));
   }
   if (groups.any_nrmse()) {
-    // Many lines: their names beside the axes, where they cover nothing.
-    const bool many = groups.groups_with_nrmse() > 8;
-    report.heading("Error of every demon group over time");
-    report.plot(
-        {.file = "group_errors.png",
-         .title = "Error of every demon group over time",
-         .xlabel = "step",
-         .ylabel = "mean NRMSE over the group's demons\n(returns completed in each window)",
-         .series = {{.csv = "group_errors.csv", .x = "step", .y = "nrmse", .split_by = "label"}},
-         .logy = true,
-         .width = many ? 14.0 : 10.0,
-         .height = many ? 6.5 : 5.0,
-         .legend = many ? "outside" : "best"});
+    // At most kLinesPerPanel groups a panel, so that each line can be told
+    // from its legend; the groups in the order of the file.
+    constexpr std::size_t kLinesPerPanel = 10;
+    // Panels over ranges of group indices, each holding at most
+    // kLinesPerPanel groups that have a line.
+    std::vector<std::pair<std::size_t, std::size_t>> ranges;
+    for (std::size_t g = 0, in_panel = 0; g < ng; ++g) {
+      if (!groups.has_nrmse(g)) continue;
+      if (in_panel == 0) ranges.push_back({g, g + 1});
+      ranges.back().second = g + 1;
+      in_panel = (in_panel + 1) % kLinesPerPanel;
+    }
+    PlotSpec fig{.file = "group_errors.png",
+                 .title = "Error of every demon group over time",
+                 .height = 3.2 * static_cast<double>(ranges.size())};
+    for (const auto& [lo, hi] : ranges) {
+      fig.panels.push_back(
+          {.file = {},
+           .title = ranges.size() > 1 ? fmt::format("groups {} to {}", lo, hi - 1) : std::string(),
+           .xlabel = "step",
+           .ylabel = "NRMSE (returns completed\nin each window)",
+           .series = {{.csv = "group_errors.csv",
+                       .x = "step",
+                       .y = "nrmse",
+                       .where = {fmt::format("group>={}", lo), fmt::format("group<{}", hi)},
+                       .split_by = "label"}},
+           .logy = true,
+           .legend = "outside"});
+    }
+    fig.width = 14.0;
+    report.heading(fig.title);
+    report.text(
+        "Each line is a group's mean over its demons of the error of the returns completed in a "
+        "window (about 1 % of the run), divided by the standard deviation of each demon's "
+        "returns over the whole run: a falling line is a group learning; 1 is as good as "
+        "predicting the mean return.");
+    report.plot(std::move(fig));
   }
   if (n_final > 0) {
     report.heading("Final error of every demon group");
     report.plot(
         {.file = "final_errors.png",
          .title = "Final error of every demon group",
-         .xlabel = "median NRMSE over the whole run (RMSE / std of the return)",
+         .xlabel = "median NRMSE over the group's demons, returns of the last 10 % of the run\n"
+                   "(RMSE / standard deviation of the demon's returns over the run)",
          .series =
              {{.csv = "final_errors.csv", .x = "median_nrmse", .y = "label", .style = "barh"}},
          .vlines = {1.0},
@@ -442,6 +577,19 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
 
   report.heading("Demon groups");
   report.table(group_md, std::numeric_limits<std::size_t>::max());
+  {
+    std::map<std::string, std::size_t> by;
+    for (const DemonRow& r : rows) ++by[r.evaluation.substr(0, r.evaluation.find(" at step "))];
+    Table t({"how each demon was judged", "demons"});
+    for (const auto& [how, n] : by) t.add({how, std::to_string(n)});
+    report.heading("How each demon was judged");
+    report.text(
+        "Counted returns are those completed online (docs/online-returns.md). For an "
+        "off-policy demon they are only the stretches along which the behaviour followed its "
+        "target, which favours short returns; a demon with none is not judged here. Every "
+        "demon's line is in `demons.csv` (column `evaluation`).");
+    report.table(t, std::numeric_limits<std::size_t>::max());
+  }
   if (!in.plotted.empty()) {
     Table t({"demon", "learner", "returns", "RMSE", "NRMSE", "mean prediction", "mean return"});
     for (std::size_t d = 0; d < rows.size(); ++d)
@@ -460,9 +608,9 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
   const Status finished = report.finish(/*plots=*/true);
   if (!any_plot || report.plots_drawn()) {
     if (!finished.ok()) return finished;
-    return std::string();
+    return verdict;
   }
-  return fmt::format("the report has no plots: its plot script failed (see {}){}",
+  return fmt::format("{}; the report has no plots: its plot script failed (see {}){}", verdict,
                      report.path(".plot.log"),
                      finished.ok() ? std::string() : ": " + finished.message().substr(0, 300));
 }

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <random>
 
+#include "horde/run/sources.h"
 #include "horde/streams/recording.h"
 #include "horde/util/atomic_file.h"
 #include "horde/util/random.h"
@@ -131,13 +132,10 @@ Result<RunSummary> Runner::Impl::run(Stream& stream) {
   for (const std::string& s : horde.sensors()) {
     const auto it = std::find(info.sensors.begin(), info.sensors.end(), s);
     if (it == info.sensors.end()) {
-      if (options.replay)
-        return Status::InvalidArgument(
-            fmt::format("{} has no column \"{}\", a sensor of {} (the log's sensors: {})",
-                        info.source, s, spec.file, join(info.sensors)));
-      return Status::InvalidArgument(
-          fmt::format("{}: the stream has no sensor \"{}\", a sensor of {} (its sensors: {})",
-                      info.source, s, spec.file, join(info.sensors)));
+      return Status::InvalidArgument(fmt::format(
+          "{}: {} reads sensor \"{}\", and the {} has {}", info.source, spec.file, s,
+          options.replay ? "log" : "stream",
+          missing_sensor_message(s, info.sensors, options.replay ? "column" : "sensor")));
     }
     column_of_sensor.push_back(static_cast<std::size_t>(it - info.sensors.begin()));
   }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "horde/questions/name_hints.h"
 #include "horde/robots/robot.h"
 #include "horde/streams/live_stream.h"
 #include "horde/streams/log_stream.h"
@@ -58,6 +59,21 @@ Result<std::unique_ptr<Stream>> open_robot(const SourceOptions& src, const Horde
     return Status::InvalidArgument(fmt::format(
         "{} (the horde file {} asks for [clock] step = {:g} s)", m, spec.file, spec.time_step));
   }
+  // Every sensor signal must read one of the robot's sensors (its settings,
+  // a camera's resolution say, may change which there are).
+  const std::vector<SensorInfo>& sensors = robot.value()->info().sensors;
+  for (const SignalSpec& sig : spec.signals) {
+    if (sig.derived()) continue;
+    const auto has = [&](const SensorInfo& si) { return si.name == sig.sensor; };
+    if (std::any_of(sensors.begin(), sensors.end(), has)) continue;
+    std::vector<std::string> names;
+    names.reserve(sensors.size());
+    for (const SensorInfo& si : sensors) names.push_back(si.name);
+    const std::string where = sig.where.str();
+    return Status::InvalidArgument(fmt::format("{}{}signal \"{}\": the {} has {}", where,
+                                               where.empty() ? "" : ": ", sig.name, info.name,
+                                               missing_sensor_message(sig.sensor, names)));
+  }
   return std::unique_ptr<Stream>(
       new RobotStream(std::move(robot).value(), {.steps = src.steps, .seed = seed}));
 }
@@ -91,6 +107,14 @@ Result<std::unique_ptr<Stream>> open_source(const SourceOptions& src, const Hord
   auto s = src.live == "stdio" ? LiveStream::open_stdio() : LiveStream::connect(src.live);
   if (!s.ok()) return s.status();
   return std::unique_ptr<Stream>(std::move(s).value());
+}
+
+std::string missing_sensor_message(std::string_view sensor, const std::vector<std::string>& sensors,
+                                   std::string_view noun) {
+  // A camera's channels run to thousands: ten names and a count.
+  constexpr std::size_t kShown = 10;
+  return fmt::format("no {} \"{}\"{}; its {}s: {}", noun, sensor, did_you_mean(sensor, sensors),
+                     noun, sensors.empty() ? "(none)" : name_list(sensors, kShown));
 }
 
 Status check_outputs_spare_log(const std::string& log, const std::vector<std::string>& outputs,

@@ -74,7 +74,8 @@ TEST(HordeFileExamples, TimeToObstacle) {
   const FeatureSetLayout l = feature_set_layout(s.feature_sets[0]).value();
   EXPECT_EQ(l.size, 26u);
   EXPECT_EQ(l.phi_size(3), 78u);
-  EXPECT_EQ(s.behaviour, kNone);
+  EXPECT_EQ(s.behaviour, s.find_policy("to_the_wall_and_back"));
+  EXPECT_NE(s.behaviour, kNone);
   EXPECT_DOUBLE_EQ(s.time_step, 0.03);
 }
 

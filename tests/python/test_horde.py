@@ -346,3 +346,74 @@ def test_checks_count_each_demons_quantities_and_unusable_policy_weights():
         h.policy_checks("bd")
     with pytest.raises(IndexError, match="out of range"):
         h.policy_checks(7)
+
+
+def test_completed_returns_tell_excluded_returns_from_counted_ones():
+    # "y_next_if_left" follows "l" (always left) under a uniform behaviour,
+    # with matched-only returns over one step (gamma = 0): a return from a
+    # step on which the behaviour went right has weight 0 and is excluded
+    # from return_stats, about half of them.
+    spec = dict(SMALL, demon=[
+        {"name": "y_next_if_left", "policy": "l", "features": "f", "cumulant": "y", "gamma": 0,
+         "lambda": 0.0, "learner": {"algorithm": "gtd", "alpha": 0.05, "eta": 0.1}}])
+    h = horde.Horde(spec=spec)
+    h.track_returns("y_next_if_left")
+    feed(h, random_stream(200))
+    rows = h.completed_returns()
+    excluded, counted = rows["excluded"], rows["counted"]
+    assert 50 < np.count_nonzero(excluded) < 150
+    assert excluded.dtype == bool and counted.dtype == bool
+    assert excluded.any() and counted.any()
+    assert not np.any(excluded & counted)
+    np.testing.assert_array_equal(rows["weight"][excluded], 0.0)
+    stats = h.return_stats("y_next_if_left")
+    assert np.count_nonzero(excluded) == stats["excluded"]
+    assert np.count_nonzero(counted) == stats["count"]
+    # The mean of the counted returns is the one the online check reports.
+    assert np.mean(rows["return"][counted]) == pytest.approx(stats["mean_return"], rel=1e-12)
+
+
+def test_return_summary_names_the_demon():
+    h = horde.Horde(spec=SMALL)
+    feed(h, random_stream(50))
+    for name in h.demon_names:  # y_if_left is demon 0 of its unit
+        line = h.return_summary(name)
+        assert line.startswith(f'demon "{name}": '), line
+        assert "demon 0" not in line and "demon 1:" not in line
+    assert "matched stretches only" in h.return_summary("y_if_left")
+
+
+def test_the_worked_examples_of_the_horde_file_page_are_the_shipped_files():
+    # Every key a worked example of docs/horde-file.md gives has the shipped
+    # file's value (an example may leave parts out, as light seeking does).
+    import re
+    import tomllib
+    doc = (REPO / "docs" / "horde-file.md").read_text()
+    part = doc[doc.index("## Worked examples"):]
+    blocks = re.findall(r"\n### ([^\n]*)\n.*?```toml\n(.*?)```", part, re.S)
+    shipped = {"Time to stop": "time_to_stop", "Eight spinning control demons": "spinning_control",
+               "Light seeking": "light_seeking", "Nexting": "nexting"}
+
+    def same(doc_value, file_value, where):
+        if isinstance(doc_value, dict):
+            assert isinstance(file_value, dict), where
+            for k, v in doc_value.items():
+                assert k in file_value, f"{where}.{k} is not in the shipped file"
+                same(v, file_value[k], f"{where}.{k}")
+        elif isinstance(doc_value, list) and doc_value and isinstance(doc_value[0], dict) \
+                and "name" in doc_value[0]:
+            by_name = {t.get("name"): t for t in file_value}
+            for t in doc_value:
+                assert t["name"] in by_name, f"{where}: no {t['name']} in the shipped file"
+                same(t, by_name[t["name"]], f"{where}[{t['name']}]")
+        else:
+            assert doc_value == file_value, where
+
+    checked = set()
+    for title, text in blocks:
+        for lead, name in shipped.items():
+            if title.startswith(lead):
+                path = REPO / "examples" / "hordes" / f"{name}.toml"
+                same(tomllib.loads(text), tomllib.loads(path.read_text()), name)
+                checked.add(name)
+    assert checked == set(shipped.values())

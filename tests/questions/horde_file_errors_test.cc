@@ -243,7 +243,8 @@ TEST(HordeFileErrors, UnknownPolicyFeatureSetActionDemonLearner) {
 }
 
 TEST(HordeFileErrors, BadLearnerParameterIsAtTheParameter) {
-  const std::string text = kHeader + Demon("d", "", "{ algorithm = \"gtd\", alpha = -0.1 }");
+  const std::string text =
+      kHeader + Demon("d", "", "{ algorithm = \"gtd\", alpha = -0.1, eta = 0.1 }");
   ExpectError(text, At(text, "-0.1"), {"learner: alpha: parameter alpha = -0.1 is out of range"});
   const std::string eta =
       kHeader + Demon("d", "", "{ algorithm = \"etdb\", alpha = 0.1, beta = 2 }");
@@ -251,6 +252,32 @@ TEST(HordeFileErrors, BadLearnerParameterIsAtTheParameter) {
   const std::string missing = kHeader + Demon("d", "", "{ algorithm = \"gtd\", alpha_h = 0.1 }");
   ExpectError(missing, At(missing, "{ algorithm = \"gtd\""),
               {"demon \"d\" learner: missing required key \"alpha\""});
+}
+
+// A learner with second weights h needs their step size: alpha_h = 0 would
+// keep h at zero and learn as TD without a word.
+TEST(HordeFileErrors, AGradientLearnerWithoutTheStepSizeOfH) {
+  for (const std::string algorithm : {"gtd", "gtd2", "htd"}) {
+    const std::string text =
+        kHeader + Demon("gradient", "", "{ algorithm = \"" + algorithm + "\", alpha = 0.1 }");
+    ExpectError(text, At(text, "{ algorithm"),
+                {"demon \"gradient\" learner: algorithm " + algorithm +
+                 " needs the step size of h: give eta (alpha_h = eta * alpha) or alpha_h"});
+  }
+  const std::string gq =
+      kHeader + Demon("q", "values = \"action\"\n", "{ algorithm = \"gq\", alpha = 0.1 }");
+  ExpectError(gq, At(gq, "{ algorithm"), {"demon \"q\" learner: algorithm gq needs the step size"});
+  // Either key is enough.
+  EXPECT_TRUE(parse_horde_file(kHeader + Demon("d", "",
+                                               "{ algorithm = \"gtd\", alpha = 0.1, "
+                                               "eta = 0.5 }"),
+                               "t.toml")
+                  .ok());
+  EXPECT_TRUE(parse_horde_file(kHeader + Demon("d", "",
+                                               "{ algorithm = \"gtd\", alpha = 0.1, "
+                                               "alpha_h = 0 }"),
+                               "t.toml")
+                  .ok());
 }
 
 TEST(HordeFileErrors, ALearnerParameterTheLearnerDoesNotRead) {

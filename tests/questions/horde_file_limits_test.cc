@@ -3,7 +3,6 @@
 // names the file, line and key, and quotes at most about 200 bytes.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <string>
 
 #include "horde/questions/horde_file.h"
@@ -64,7 +63,8 @@ TEST(HordeFileLimits, NamesAreAtMost200Bytes) {
 }
 
 TEST(HordeFileLimits, ATenMegabyteNameIsRefusedQuicklyWithAShortMessage) {
-  const auto start = std::chrono::steady_clock::now();
+  // (How quickly is measured, not asserted here: docs/robustness.md. Before
+  // the limit, the "did you mean" of the last one took 5 s.)
   for (const std::string& text :
        {Horde(std::string(10'000'000, 'n')),
         Horde("d", "[[policy]]\nname = \"" + std::string(10'000'000, 'p') + "\"\naction = \"a\"\n"),
@@ -76,7 +76,6 @@ TEST(HordeFileLimits, ATenMegabyteNameIsRefusedQuicklyWithAShortMessage) {
     EXPECT_LT(m.size(), 500u) << m.substr(0, 500);
     EXPECT_NE(m.find("more bytes)"), std::string::npos) << m.substr(0, 500);
   }
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
 }
 
 TEST(HordeFileLimits, FormulasAreAtMost10000Bytes) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "horde/run/observers.h"
@@ -40,6 +41,47 @@ TEST(GroupErrors, GroupsTheDemonsOfOneUnitAndElseOfOneFileEntry) {
   EXPECT_FALSE(g.any_nrmse());
 }
 
+// Sampled at every step of a 1,000-step run, the windows are merged once they
+// pass the limit: at most kMaxSamples remain, and every completed return is
+// still in exactly one window (the group's returns add up to the demon's).
+TEST(GroupErrors, MergesWindowsPastItsLimitAndKeepsEveryReturn) {
+  auto h = MakeHorde();
+  GroupErrors g(*h);
+  struct EveryStep final : RunObserver {
+    GroupErrors* groups = nullptr;
+    const Horde* horde = nullptr;
+    Status on_step(const RunStep& step) override {
+      groups->sample(*horde, step.t + 1);
+      return Status::Ok();
+    }
+  } every;
+  every.groups = &g;
+  every.horde = h.get();
+  ScriptStream stream(RandomScript(1000, 3, false, /*with_gaps=*/false));
+  auto runner = Runner::create(*h, {.steps = 1000}).value();
+  runner->add_observer(&every);
+  ASSERT_TRUE(runner->run(stream).ok());
+  g.finish(*h);
+  std::istringstream csv(g.csv());
+  std::string line;
+  std::getline(csv, line);  // the header
+  std::size_t td_windows = 0;
+  double td_returns = 0.0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream cells(line);
+    for (std::string c; std::getline(cells, c, ',');) f.push_back(c);
+    if (f[1] != "0") continue;
+    td_returns += std::stod(f[3]);
+    ++td_windows;
+  }
+  // TD completes a return at almost every step: without merging, ~1,000 windows.
+  EXPECT_GT(td_windows, GroupErrors::kMaxSamples / 2);
+  EXPECT_LE(td_windows, GroupErrors::kMaxSamples);
+  EXPECT_EQ(td_returns, static_cast<double>(h->return_stats(0).count));
+  EXPECT_TRUE(std::isfinite(g.final_nrmse(0)));
+}
+
 TEST(RunReport, WritesTheTablesAndAReportWhoseNumbersAreTheTablesOnes) {
   TempFolder dir;
   const std::string rep = dir / "rep";
@@ -64,7 +106,7 @@ TEST(RunReport, WritesTheTablesAndAReportWhoseNumbersAreTheTablesOnes) {
   const std::string demons = Slurp(rep + "/demons.csv");
   EXPECT_EQ(demons.substr(0, demons.find('\n')),
             "demon,group,kind,learner,returns,rmse,nrmse,mean_return,std_return,"
-            "mean_prediction,bias,frozen_at");
+            "mean_prediction,bias,frozen_at,final_nrmse,evaluation");
   EXPECT_EQ(testing::Lines(demons), 4u);
   EXPECT_EQ(Slurp(rep + "/groups.csv"), "group,label,demons\n0,td_a,1\n1,gtd_c,1\n2,q_left,1\n");
   EXPECT_EQ(Slurp(rep + "/plotted.csv"), "demon\ntd_a\nq_left\n");
@@ -73,29 +115,50 @@ TEST(RunReport, WritesTheTablesAndAReportWhoseNumbersAreTheTablesOnes) {
   EXPECT_EQ(facts["nonfinite"], 0);
   EXPECT_EQ(facts["clamped"], 0);
 
-  // A group of one demon: its median NRMSE and mean RMSE are the demon's,
-  // as demons.csv holds them (6 digits), and report.md shows them to 3.
+  // A group of one demon: its mean RMSE is the demon's, as demons.csv holds
+  // it (6 digits); its final NRMSE is the error of the returns that closed in
+  // the last 10 % of the run (the window of steps 500 to 599: the report
+  // samples every 100 steps) over the deviation of all the demon's returns,
+  // computed here from the returns file. report.md shows them to 3 digits.
   const ReturnStats& td = h->return_stats(0);
   ASSERT_GT(td.count, 100u);
   const double rmse = std::stod(fmt::format("{:.6g}", std::sqrt(td.mse)));
   const double var = td.mean_return_sq - td.mean_return * td.mean_return;
   const double nr = std::stod(fmt::format("{:.6g}", std::sqrt(td.mse / var)));
+  double sse = 0.0, n_last = 0.0;
+  std::istringstream returns_file(Slurp(rep + "/returns.csv"));
+  for (std::string line; std::getline(returns_file, line);) {
+    std::vector<std::string> f;
+    std::stringstream cells(line);
+    for (std::string c; std::getline(cells, c, ',');) f.push_back(c);
+    if (f.size() != 6 || f[0] != "td_a" || std::stoull(f[2]) < 500) continue;
+    const double e = std::stod(f[3]) - std::stod(f[4]);
+    sse += e * e;
+    n_last += 1.0;
+  }
+  ASSERT_GT(n_last, 10.0);
+  const double fin = std::stod(fmt::format("{:.6g}", std::sqrt(sse / n_last / var)));
+  const std::string demons_row = demons.substr(demons.find("\ntd_a,") + 1);
+  EXPECT_NE(demons_row.find(fmt::format(",{},counted returns (on-policy)\n", fin)),
+            std::string::npos)
+      << demons_row.substr(0, demons_row.find('\n')) << " final " << fin;
   EXPECT_NE(Slurp(rep + "/final_errors.csv")
-                .find(fmt::format("0,td_a,1,{},{},{},0\n", td.count, rmse, nr)),
+                .find(fmt::format("0,td_a,1,{},{},{},0\n", td.count, rmse, fin)),
             std::string::npos)
       << Slurp(rep + "/final_errors.csv");
   const std::string md = Slurp(rep + "/report.md");
-  EXPECT_EQ(md.rfind("# horde run: a test\n\n| | |\n| --- | --- |\n", 0), 0u) << md;
+  EXPECT_EQ(md.rfind("# horde run: a test\n\n**3 demons: ", 0), 0u) << md;
   EXPECT_NE(md.find("| steps | 600 |"), std::string::npos);
-  EXPECT_NE(md.find(fmt::format("| td_a | 1 | {} | {:.3g} | {:.3g} | 0 |", td.count, rmse, nr)),
+  EXPECT_NE(md.find(fmt::format("| td_a | 1 | {} | {:.3g} | {:.3g} | 0 |", td.count, rmse, fin)),
             std::string::npos)
       << md;
+  EXPECT_NE(md.find("## How each demon was judged"), std::string::npos);
   EXPECT_NE(md.find("## Plotted demons"), std::string::npos);
   EXPECT_NE(md.find(fmt::format("| td_a | td | {} | {:.3g} | {:.3g} |", td.count, rmse, nr)),
             std::string::npos)
       << md;
   if (!HaveMatplotlib()) GTEST_SKIP() << "matplotlib is not installed for /usr/bin/python3";
-  EXPECT_EQ(r.value(), "");
+  EXPECT_EQ(r.value().rfind("3 demons: ", 0), 0u) << r.value();
   EXPECT_NE(md.find("![Prediction against the actual return](predictions.png)"), std::string::npos);
   for (const char* png : {"predictions.png", "group_errors.png", "final_errors.png"})
     EXPECT_GT(std::filesystem::file_size(rep + "/" + png), 1000u) << png;

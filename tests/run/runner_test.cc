@@ -423,8 +423,8 @@ TEST(Runner, SensorsAndActionsTheStreamLacksAreNamedWithWhatItHas) {
     auto s = Runner::create(*h, {}).value()->run(stream);
     ASSERT_FALSE(s.ok());
     EXPECT_EQ(s.status().message(),
-              "script: the stream has no sensor \"c\", a sensor of run.toml (its sensors: extra, "
-              "a)");
+              "script: run.toml reads sensor \"c\", and the stream has no sensor \"c\"; its "
+              "sensors: \"extra\", \"a\"");
     EXPECT_TRUE(stream.acts.empty());
   }
   {
@@ -433,7 +433,8 @@ TEST(Runner, SensorsAndActionsTheStreamLacksAreNamedWithWhatItHas) {
     auto s = Runner::create(*h, {.replay = true}).value()->run(stream);
     ASSERT_FALSE(s.ok());
     EXPECT_EQ(s.status().message(),
-              "script has no column \"c\", a sensor of run.toml (the log's sensors: extra, a)");
+              "script: run.toml reads sensor \"c\", and the log has no column \"c\"; its "
+              "columns: \"extra\", \"a\"");
   }
   {
     ScriptStream stream(RandomScript(3, 1, false));

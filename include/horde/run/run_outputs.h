@@ -28,10 +28,17 @@ struct RunOutputOptions {
   std::optional<ProgressOptions> progress;  // none: no progress line
 };
 
-// Where the CSVs go when not given: inside the report's folder
-// (predictions.csv, returns.csv), and the returns beside the predictions
-// (OUT.returns.csv).
-void default_output_paths(RunOutputOptions& options);
+// Where the outputs go. A report folder that already holds an earlier run's
+// report (report.md, predictions.csv or returns.csv) is never written over:
+// the report moves on to the first of DIR-2, DIR-3, ... that holds none, so
+// that running the same command twice keeps both runs. Then the CSVs that
+// were not given go inside the report's folder (predictions.csv,
+// returns.csv), and the returns beside the predictions (OUT.returns.csv).
+// Returns a note saying where the report moved, or "" when it did not.
+std::string default_output_paths(RunOutputOptions& options);
+
+// DIR when it holds no earlier run's report, else the first free DIR-N, N >= 2.
+std::string unused_report_dir(const std::string& dir);
 
 class RunOutputs {
  public:

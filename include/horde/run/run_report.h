@@ -23,38 +23,53 @@
 
 namespace horde {
 
-// Groups of demons, and their errors sampled every few steps from the
-// running statistics (no per-demon work inside the step loop).
+// Groups of demons, and their errors over the run. Inside the step loop it
+// only takes, every few steps, each demon's returns completed since the last
+// sample (their count and squared error); after the run, finish() turns them
+// into curves whose normaliser is fixed per demon: the standard deviation of
+// all its returns over the run. (A window's own deviation would make a window
+// of nearly constant returns spike to 1e5.)
 class GroupErrors {
  public:
   explicit GroupErrors(const Horde& horde);
-
   std::size_t n_groups() const { return labels_.size(); }
   const std::string& label(std::size_t g) const { return labels_[g]; }
   std::size_t group_of(std::size_t demon) const { return group_of_[demon]; }
-
-  // Records, for each group, the returns completed since the last sample:
-  // their count and the mean over the group's demons of RMSE and NRMSE.
-  // With `record` false it only takes the current statistics as the base
-  // (after a resume: the restored returns are not this run's).
+  // Records the returns completed since the last sample. With `record` false
+  // it only takes the current statistics as the base (after a resume: the
+  // restored returns are not this run's). Past kMaxSamples samples, adjacent
+  // windows are merged, so memory stays bounded on a run of any length.
   void sample(const Horde& horde, std::uint64_t step, bool record = true);
-
-  // CSV: step,group,label,returns,rmse,nrmse
+  // Computes csv() and each demon's final error from the samples.
+  void finish(const Horde& horde);
+  // CSV: step,group,label,returns,rmse,nrmse: per window, the returns
+  // completed in it and the mean over the group's demons (not frozen, with
+  // returns in the window) of the window's RMSE and of RMSE / the demon's
+  // fixed normaliser. Only the header before finish().
   const std::string& csv() const { return csv_; }
-  // The groups with a finite NRMSE in some sample (the lines of the plot).
+  // The groups with a finite NRMSE in some window (the lines of the plot).
   std::size_t groups_with_nrmse() const { return groups_with_nrmse_; }
   bool any_nrmse() const { return groups_with_nrmse_ > 0; }
+  bool has_nrmse(std::size_t g) const { return has_nrmse_[g]; }
+  // After finish(): the NRMSE of a demon over the returns completed in the
+  // last 10 % of the run (its fixed normaliser), NaN when it has none there,
+  // is frozen, or its returns do not vary.
+  double final_nrmse(std::size_t demon) const { return final_nrmse_[demon]; }
+
+  static constexpr std::size_t kMaxSamples = 400;
 
  private:
   std::vector<std::string> labels_;
   std::vector<std::size_t> group_of_;
-  // Per demon, the last sample's sums: count, sum of squared errors, sum of
-  // returns, sum of squared returns.
-  std::vector<double> count_, sse_, sum_g_, sum_g2_;
-  std::vector<double> g_returns_, g_rmse_, g_nrmse_;  // scratch per group
-  std::vector<std::size_t> g_n_rmse_, g_n_nrmse_;
+  // Per demon, the last sample's sums: count, sum of squared errors.
+  std::vector<double> count_, sse_;
+  // Per recorded window: its last step, and per demon (flattened window x
+  // demon) the returns completed in it and their summed squared error.
+  std::vector<std::uint64_t> steps_;
+  std::vector<double> win_n_, win_sse_;
+  std::vector<double> final_nrmse_;
   std::string csv_;
-  std::vector<bool> has_nrmse_;  // (n_groups)
+  std::vector<bool> has_nrmse_;  // (n_groups), after finish()
   std::size_t groups_with_nrmse_ = 0;
 };
 
@@ -106,10 +121,12 @@ struct ReportInputs {
 // DIR/group_errors.csv (the group curves), DIR/final_errors.csv (each
 // group's error over the run), DIR/plotted.csv and DIR/run.json, then
 // report.md with predictions.png, group_errors.png and final_errors.png
-// drawn by the report layer's plot script. If Python or matplotlib is
-// missing or the script fails, report.md still has every table and the
-// returned message says why (never an error: learning is done). IOError when
-// a file cannot be written.
+// drawn by the report layer's plot script. Returns the verdict, one line on
+// how the demons were judged ("1099 demons: 880 evaluated by their returns,
+// median final NRMSE 0.4; 219 no counted return"), which also opens
+// report.md. If Python or matplotlib is missing or the script fails,
+// report.md still has every table and the returned message also says why
+// (never an error: learning is done). IOError when a file cannot be written.
 Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
                                  const GroupErrors& groups);
 

@@ -45,6 +45,14 @@ Result<std::vector<std::pair<std::string, std::string>>> parse_settings(
 Result<std::unique_ptr<Stream>> open_source(const SourceOptions& source, const HordeSpec& spec,
                                             std::uint64_t resumed_at = 0);
 
+// The words for a sensor a stream lacks, short however many sensors it has:
+// `no sensor "ir9" (did you mean "ir0" or "ir1"?); its sensors: "ir0", "ir1"
+// and 3607 more` (ten names at most, then the count); `noun` "column" for a
+// log's. open_source reports a simulated robot's missing sensor this way, at
+// the line of the signal that reads it, and the Runner a stream's.
+std::string missing_sensor_message(std::string_view sensor, const std::vector<std::string>& sensors,
+                                   std::string_view noun = "sensor");
+
 // InvalidArgument when an output path is the log being read or its sidecar
 // (it would be overwritten while it is read). Empty paths are ignored; a
 // recording's sidecar is checked with it.
