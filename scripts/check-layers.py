@@ -46,13 +46,13 @@ def declared_tests(cmake_text):
 
 def closure(layers, names):
     out = set()
-    todo = list(names)
-    while todo:
-        n = todo.pop()
+    pending = list(names)
+    while pending:
+        n = pending.pop()
         if n in out:
             continue
         out.add(n)
-        todo.extend(layers.get(n, ()))
+        pending.extend(layers.get(n, ()))
     return out
 
 

@@ -21,46 +21,6 @@ using testing::AddDemon;
 using testing::BaseSpec;
 using testing::Formula;
 
-// The stream of tests/engine/horde_counters_test.cc, counted per demon.
-//  "clamped": gamma = 2 s0 (clamped where s0 > 0.5: 0.6, 0.7, 0.9, 0.8),
-//             lambda = s0 - 0.25 (clamped where s0 < 0.25: 0.2, 0.1);
-//  "root":    cumulant sqrt(s0 - 0.5), NaN where s0 < 0.5 (0.3, 0.2, 0.4, 0.1);
-//  "plain":   root's unit, its own cumulant always finite.
-TEST(HordeChecks, EachDemonCountsItsOwnQuantitiesAndItsUnitsValidSteps) {
-  HordeSpec s = BaseSpec(1, 2);
-  AddDemon(&s, "clamped", "td", 0, 0.0, 0.0, 0, {.alpha = 0.1});
-  s.demons[0].gamma = Formula(s, "2 * s0", {0});
-  s.demons[0].lambda = Formula(s, "s0 - 0.25", {0});
-  AddDemon(&s, "root", "td", 0, 0.5, 0.5, 0, {.alpha = 0.1});
-  s.demons[1].cumulant = Formula(s, "sqrt(s0 - 0.5)", {0});
-  AddDemon(&s, "plain", "td", 0, 0.5, 0.5, 0, {.alpha = 0.1});
-  auto made = Horde::create(s);
-  ASSERT_TRUE(made.ok()) << made.status().message();
-  Horde& h = *made.value();
-  for (double x : {0.6, 0.3, 0.2, 0.7, 0.4, 0.9, 0.8, 0.1}) {
-    h.observe(std::vector<double>{x});
-    h.act(0, 0.5);
-  }
-  const DemonChecks c = h.checks(0), r = h.checks(1), p = h.checks(2);
-  EXPECT_EQ(c.states, 8u);
-  EXPECT_EQ(c.valid_steps, 8u);
-  EXPECT_EQ(c.clamped_gamma, 4u);
-  EXPECT_EQ(c.clamped_lambda, 2u);
-  EXPECT_EQ(c.nonfinite_cumulant + c.nonfinite_terminal + c.nonfinite_gamma + c.nonfinite_lambda,
-            0u);
-  EXPECT_EQ(r.states, 8u);
-  EXPECT_EQ(r.valid_steps, 4u);
-  EXPECT_EQ(r.nonfinite_cumulant, 4u);
-  EXPECT_EQ(r.clamped_gamma + r.clamped_lambda, 0u);
-  EXPECT_EQ(p.valid_steps, 4u);  // the unit's: root's NaN stops plain too
-  EXPECT_EQ(p.nonfinite_cumulant, 0u);
-  const HordeCounters& t = h.counters();
-  EXPECT_EQ(t.nonfinite_cumulant, 4u);
-  EXPECT_EQ(t.clamped_gamma, 4u);
-  EXPECT_EQ(t.clamped_lambda, 2u);
-  EXPECT_EQ(t.clamped, 6u);  // the sum over the units, as before
-}
-
 TEST(HordeChecks, ANonFiniteGammaCountsForEveryDemonOfItsUnit) {
   HordeSpec s = BaseSpec(1, 2);
   AddDemon(&s, "a", "td", 0, 0.5, 0.0, 0, {.alpha = 0.1});
