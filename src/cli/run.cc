@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/run_flags.h"
 #include "horde/engine/horde.h"
 #include "horde/questions/horde_file.h"
 #include "horde/run/observers.h"
@@ -20,18 +21,6 @@
 
 namespace horde::cli {
 namespace {
-
-// The command line; the run itself is the run layer's (docs/run.md).
-struct RunFlags {
-  std::string hordefile, log, robot, live;  // the source: exactly one (none: the default run)
-  std::uint64_t seed = 1;                   // the simulated robot's and the behaviour's
-  double noise = 1.0;
-  std::vector<std::string> settings, demons, plot;
-  std::string out, returns, record, report, checkpoint, resume;
-  std::size_t every = 0, threads = 1, steps = 0, out_every = 1, rotate_mb = 0;  // steps 0: all
-  double progress = 2.0;  // seconds between progress lines
-  bool quiet = false;
-};
 
 // The default run: the built-in horde on the simulated Critterbot, with a report.
 constexpr std::size_t kDefaultSteps = 30000;
@@ -99,6 +88,7 @@ int run(RunFlags f) {
                         .resume_dir = f.resume,
                         .replay = !f.log.empty(),
                         .record = f.record,
+                        .excursions = excursion_options(f.excursions, outputs.report),
                         .stop = &stop_flag()};
   if (!f.quiet)
     options.warn = [](const std::string& m) { std::cerr << "horde run: " << m << "\n"; };
@@ -113,16 +103,22 @@ int run(RunFlags f) {
                           .seed = f.seed,
                           .noise = f.noise,
                           .settings = settings.value(),
-                          .steps = f.steps};
+                          .steps = f.excursions.policy.empty() ? f.steps : 0};  // learned steps
   auto source = open_source(src, horde.spec(), runner.resumed_at());
   if (!source.ok()) return fail(source.status());
   Stream& stream = *source.value();
-
+  auto evaluator = evaluation_for(
+      horde, stream, evaluation_options(f.eval, f.steps, outputs.report, f.seed, f.threads));
+  if (!evaluator.ok()) return fail(evaluator.status());
+  runner.set_state_hook(evaluator.value().get());
+  outputs.evaluation = evaluator.value().get();
   RunOutputs run_outputs(outputs);
   run_outputs.attach(runner);
   Result<RunSummary> result = runner.run(stream);
   if (!result.ok()) return fail(result.status(), runner.last_summary().checkpoint);
   const RunSummary& s = result.value();
+  if (Status e = evaluator.value() ? evaluator.value()->finish() : Status::Ok(); !e.ok())
+    return fail(e);
   if (const std::string e = end_text(s, f.checkpoint, !f.live.empty());
       !e.empty() && (s.stop_signal != 0 || !f.quiet))
     std::cerr << "horde run: " << e << "\n";
@@ -130,6 +126,7 @@ int run(RunFlags f) {
   std::ostream& out = f.live == "stdio" ? std::cerr : std::cout;
   out << summary_text(horde, stream.info(), s,
                       {.threads = f.threads, .live = !f.live.empty(), .demons = outputs.demons});
+  if (const Excursions* x = runner.excursions()) out << x->summary_text(horde);
   const std::uint64_t seed = f.log.empty() && f.live.empty() ? f.seed : stream.info().seed;
   auto r = run_outputs.write_report(horde, stream.info(), s, seed, f.threads);
   if (!r.ok()) return fail(r.status());
@@ -162,22 +159,7 @@ Subcommand add_run_command(CLI::App& app) {
   cmd->add_option("--noise", f->noise, "scale the simulated sensors' noise (0 = none)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--set", f->settings, "a robot setting NAME=VALUE, e.g. --set floor=wood");
-  cmd->add_option("--out", f->out,
-                  "write each step's predictions of the chosen demons here (CSV); the returns "
-                  "go to OUT.returns.csv unless --returns is given");
-  cmd->add_option("--out-every", f->out_every, "write only every Nth step's predictions to --out")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--rotate-mb", f->rotate_mb,
-                  "start OUT.1.csv, OUT.2.csv, ... every M MB of --out");
-  cmd->add_option("--returns", f->returns, "write each completed online return here (CSV)");
-  cmd->add_option("--demons", f->demons, "the demons to write (default: those with output = true)")
-      ->delimiter(',');
-  cmd->add_option("--record", f->record,
-                  "record the stream to this sensorimotor log (CSV, with a .json sidecar)");
-  cmd->add_option("--report", f->report,
-                  "write DIR/report.md with plots of the demons' errors (default: horde-run/)");
-  cmd->add_option("--plot", f->plot, "with --report: the demons whose predictions are plotted")
-      ->delimiter(',');
+  add_output_flags(cmd, f.get());
   cmd->add_option(
       "--checkpoint", f->checkpoint,
       "save the learning state to DIR/horde.ckpt (at the end, and every --every steps)");
@@ -193,6 +175,8 @@ Subcommand add_run_command(CLI::App& app) {
   cmd->add_option("--progress", f->progress, "seconds between progress lines on stderr")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--quiet", f->quiet, "no progress lines");
+  add_evaluation_flags(cmd, &f->eval);
+  add_excursion_flags(cmd, &f->excursions);
   return {cmd, [f] { return run(*f); }};
 }
 

@@ -92,9 +92,13 @@ void print_summary(const SweepSpec& spec, const SweepTask& task, const SweepResu
       task.name, r.cells, r.computed, r.reused, r.wall_seconds,
       threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency()));
   std::cout << fmt::format("results: {}/results.csv, report: {}/report.md\n", out, out);
-  std::cout << fmt::format("best setting per learner{} (asymptotic {}, {} is better):\n",
-                           spec.facet.empty() ? "" : " and " + spec.facet, task.metrics[0],
-                           task.lower_is_better ? "lower" : "higher");
+  if (spec.user != nullptr)
+    std::cout << fmt::format("best setting ({}, mean over runs, {} is better):\n", task.metrics[0],
+                             task.lower_is_better ? "lower" : "higher");
+  else
+    std::cout << fmt::format("best setting per learner{} (asymptotic {}, {} is better):\n",
+                             spec.facet.empty() ? "" : " and " + spec.facet, task.metrics[0],
+                             task.lower_is_better ? "lower" : "higher");
   // Columns: learner, facet value, asymptotic +- standard error, setting.
   std::vector<std::string> facets;
   std::size_t width = 0, facet_width = 0;
@@ -135,12 +139,17 @@ int run_sweep_command(const SweepFlags& f) {
     print_error(kCommand, text.status().message());
     return kExitUsage;
   }
-  Result<SweepSpec> spec = parse_sweep_file(text.value(), f.file);
+  // A [sweep] table: a user sweep of any horde file; else a built-in task's.
+  const bool user = is_user_sweep(text.value());
+  Result<SweepSpec> spec =
+      user ? parse_user_sweep(text.value(), f.file) : parse_sweep_file(text.value(), f.file);
   if (!spec.ok()) {
     print_error(kCommand, spec.status().message());
     return exit_code_for(spec.status());
   }
-  const SweepTask* task = find_sweep_task(spec.value().task);
+  SweepTask user_task;
+  if (user) user_task = user_sweep_task(spec.value());
+  const SweepTask* task = user ? &user_task : find_sweep_task(spec.value().task);
   if (task == nullptr) {
     print_error(kCommand, unknown_task(text.value(), spec.value()));
     return kExitUsage;
@@ -175,7 +184,7 @@ Subcommand add_sweep_command(CLI::App& app) {
   cmd->add_option("--out", f->out, "output directory (default: sweep-<task>); rerun to resume");
   cmd->add_option("--threads", f->threads, "worker threads (default: every core)")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1024}));
-  cmd->add_flag("--quick", f->quick, "the task's quick mode: short runs");
+  cmd->add_flag("--quick", f->quick, "the task's quick mode: short runs (built-in tasks only)");
   cmd->add_option("--runs", f->runs, "only the first N runs of the file")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
   cmd->add_flag("--no-plots", f->no_plots, "CSVs and report.md only, no matplotlib");

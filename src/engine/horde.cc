@@ -15,6 +15,7 @@
 #include <tuple>
 #include <unordered_map>
 
+#include "engine/horde_impl.h"
 #include "engine/stage_pool.h"
 #include "engine/units.h"
 #include "horde/engine/finite_state.h"
@@ -94,88 +95,7 @@ struct UnitKeyHash {
   }
 };
 
-// One feature set of the spec, computed once per step, double-buffered
-// (S_{t-1} and S_t), with the stacked phi(s, a) when action-value demons use
-// it.
-struct FeatureSlot {
-  FeatureSet set;
-  SparseVector x[2];
-  std::vector<StateActionFeatures> phi;  // 2 when action-value demons use the set
-
-  explicit FeatureSlot(FeatureSet s) : set(std::move(s)) {}
-  bool stacked() const { return !phi.empty(); }
-};
-
 }  // namespace
-
-struct Horde::Impl {
-  HordeSpec spec;
-  HordeOptions options;
-  std::size_t n_actions = 0;
-  std::unique_ptr<SignalFrame> signals;  // the signals at S_t
-  std::vector<FeatureSlot> features;
-  int cur = 0;                // which buffer of each slot holds S_t
-  std::vector<double> pi[2];  // (n_policies x n_actions), double-buffered like features
-  std::vector<std::vector<CompiledExpression>> policy_weights;  // kFormula policies
-  std::vector<PolicyChecks> policy_checks;                      // (n_policies)
-  std::vector<double> values, predictions;                      // (n_demons)
-  std::vector<std::unique_ptr<Unit>> units;
-  std::vector<std::size_t> action_units;                        // units of action-value demons
-  std::vector<std::pair<std::size_t, std::size_t>> demon_unit;  // demon -> (unit, k)
-  std::vector<std::vector<std::vector<std::size_t>>> plans;     // [stage][thread] -> units
-  std::unique_ptr<StagePool> pool;
-  StepFrame frame;
-  HordeCounters counters;
-  std::uint64_t has_state = 0, has_action = 0;
-  std::uint64_t action = 0;
-  double b = 1.0;
-  ReturnStats empty_stats;
-
-  // check_memory: refuse (before allocating the units) a horde whose learning
-  // state would exceed options.memory_limit.
-  Status build(bool check_memory = false);
-  void compute_features();
-  void restack_current() {
-    for (FeatureSlot& s : features)
-      if (s.stacked()) s.phi[static_cast<std::size_t>(cur)].stack(s.x[cur].view());
-  }
-  void compute_policies();
-  void gap();
-  // The counters the units keep, summed into `counters`.
-  // O(units + policies) per step.
-  void sum_unit_counters() {
-    HordeCounters& c = counters;
-    c.frozen = c.nonfinite = c.clamped = 0;
-    c.nonfinite_cumulant = c.nonfinite_terminal = c.nonfinite_gamma = c.nonfinite_lambda = 0;
-    c.clamped_gamma = c.clamped_lambda = c.invalid_policy = 0;
-    for (const auto& u : units) {
-      c.frozen += u->n_frozen();
-      c.nonfinite += u->counters().nonfinite;
-      c.clamped += u->counters().clamped;
-      const UnitChecks& k = u->checks();
-      const std::uint64_t n = u->demons().size();
-      c.nonfinite_cumulant += k.total_cumulant;
-      c.nonfinite_terminal += k.total_terminal;
-      c.nonfinite_gamma += n * k.nonfinite_gamma;
-      c.nonfinite_lambda += n * k.nonfinite_lambda;
-      c.clamped_gamma += n * k.clamped_gamma;
-      c.clamped_lambda += n * k.clamped_lambda;
-    }
-    for (const PolicyChecks& p : policy_checks) c.invalid_policy += p.invalid();
-  }
-  void refresh_frame();
-  // Visits all learning state; when loading, a malformed x(S_t) is reported
-  // in load_error.
-  void visit(StateVisitor& v, bool loading);
-  // Visits the run-time checks (units' and policies'), apart from visit() so
-  // that a checkpoint written before they were kept still loads.
-  void visit_checks(StateVisitor& v);
-  // Corruption naming the first learner section (w, h, a trace) that holds a
-  // value not finite.
-  Status check_finite();
-  Status load_error;
-  std::string layout() const;
-};
 
 namespace {
 
@@ -455,38 +375,44 @@ void Horde::Impl::compute_features() {
 void Horde::Impl::compute_policies() {
   std::vector<double>& p_cur = pi[cur];
   for (std::size_t p = 0; p < spec.policies.size(); ++p) {
-    const PolicySpec& ps = spec.policies[p];
-    double* row = p_cur.data() + p * n_actions;
     // Fixed policies sit in both buffers since build(); demon policies are
     // their units' to fill.
-    if (ps.kind != PolicySpec::Kind::kFormula) continue;
-    double sum = 0.0;
-    bool finite = true, nonnegative = true;
-    for (std::size_t a = 0; a < n_actions; ++a) {
-      const double w = policy_weights[p][a].eval();
-      finite = finite && std::isfinite(w);
-      nonnegative = nonnegative && !(w < 0.0);
-      row[a] = w;
-      sum += w;
-    }
-    // Preferences that are not usable (not finite, negative, all zero) give
-    // the uniform policy rather than a NaN ratio or a distribution that
-    // hides the bad weight, and the state is counted for the policy
-    // (PolicyChecks), so it is reported at the end of the run.
-    PolicyChecks& pc = policy_checks[p];
-    ++pc.states;
-    const bool ok = finite && nonnegative && sum > 0.0;
+    if (spec.policies[p].kind != PolicySpec::Kind::kFormula) continue;
+    formula_policy(policy_weights[p], std::span<double>(p_cur).subspan(p * n_actions, n_actions),
+                   &policy_checks[p]);
+  }
+}
+
+void formula_policy(std::span<const CompiledExpression> weights, std::span<double> row,
+                    PolicyChecks* checks) {
+  const std::size_t n_actions = row.size();
+  double sum = 0.0;
+  bool finite = true, nonnegative = true;
+  for (std::size_t a = 0; a < n_actions; ++a) {
+    const double w = weights[a].eval();
+    finite = finite && std::isfinite(w);
+    nonnegative = nonnegative && !(w < 0.0);
+    row[a] = w;
+    sum += w;
+  }
+  // Preferences that are not usable (not finite, negative, all zero) give
+  // the uniform policy rather than a NaN ratio or a distribution that
+  // hides the bad weight, and the state is counted for the policy
+  // (PolicyChecks), so it is reported at the end of the run.
+  const bool ok = finite && nonnegative && sum > 0.0;
+  if (checks != nullptr) {
+    ++checks->states;
     if (!finite)
-      ++pc.nonfinite;
+      ++checks->nonfinite;
     else if (!nonnegative)
-      ++pc.negative;
+      ++checks->negative;
     else if (!ok)
-      ++pc.all_zero;
-    if (!ok) {
-      for (std::size_t a = 0; a < n_actions; ++a) row[a] = 1.0 / static_cast<double>(n_actions);
-    } else {
-      for (std::size_t a = 0; a < n_actions; ++a) row[a] /= sum;
-    }
+      ++checks->all_zero;
+  }
+  if (!ok) {
+    for (std::size_t a = 0; a < n_actions; ++a) row[a] = 1.0 / static_cast<double>(n_actions);
+  } else {
+    for (std::size_t a = 0; a < n_actions; ++a) row[a] /= sum;
   }
 }
 

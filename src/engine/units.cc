@@ -337,6 +337,13 @@ class PredictionUnit final : public UnitBase {
     }
   }
 
+  void probe(const StepFrame& f, std::span<double> q) const override {
+    learner_->predict(f.x_cur[fs_], q);
+    for (std::size_t k = 0; k < demons_.size(); ++k)
+      f.values[demons_[k]] = frozen_[k] ? kNaN : q[k];
+  }
+  std::size_t probe_size() const override { return demons_.size(); }
+
   void returns_step(const StepFrame& f, ReturnSink* sink) override {
     step_returns(f, sink);
     commit();
@@ -496,7 +503,7 @@ class ActionUnit final : public UnitBase {
       for (std::size_t a = 0; a < n_actions; ++a) value += pi[a] * q_cur_[a];
     }
     if (frozen_[0]) value = kNaN;
-    for (std::size_t p : own_policies_) fill_policy(p, f);
+    for (std::size_t p : own_policies_) fill_policy(p, f, q_cur_, greedy_cur_);
     f.values[demons_[0]] = value;
     f.predictions[demons_[0]] = value;
     y_cur_[0] = value;
@@ -505,6 +512,21 @@ class ActionUnit final : public UnitBase {
       commit_action();
     }
   }
+
+  void probe(const StepFrame& f, std::span<double> q) const override {
+    learner_->action_values(f.phi_cur[fs_], q);
+    const std::size_t greedy = argmax(q);
+    double value = 0.0;
+    if (control_) {
+      value = q[greedy];
+    } else {
+      const double* pi = f.pi_cur.data() + policy_ * f.n_actions;
+      for (std::size_t a = 0; a < f.n_actions; ++a) value += pi[a] * q[a];
+    }
+    f.values[demons_[0]] = frozen_[0] ? kNaN : value;
+    for (std::size_t p : own_policies_) fill_policy(p, f, q, greedy);
+  }
+  std::size_t probe_size() const override { return q_cur_.size(); }
 
   void returns_step(const StepFrame& f, ReturnSink* sink) override {
     step_returns(f, sink);
@@ -560,28 +582,30 @@ class ActionUnit final : public UnitBase {
  private:
   ActionUnit() = default;
 
-  void fill_policy(std::size_t p, const StepFrame& f) {
+  // Policy p's row of f.pi_cur at the state whose action values are `q`.
+  void fill_policy(std::size_t p, const StepFrame& f, std::span<const double> q,
+                   std::size_t greedy) const {
     const PolicySpec& ps = spec_->policies[p];
     const std::size_t n = f.n_actions;
     double* pi = f.pi_cur.data() + p * n;
     switch (ps.kind) {
       case PolicySpec::Kind::kGreedy:
-        for (std::size_t a = 0; a < n; ++a) pi[a] = a == greedy_cur_ ? 1.0 : 0.0;
+        for (std::size_t a = 0; a < n; ++a) pi[a] = a == greedy ? 1.0 : 0.0;
         break;
       case PolicySpec::Kind::kEpsilonGreedy:
         for (std::size_t a = 0; a < n; ++a)
-          pi[a] = ps.epsilon / static_cast<double>(n) + (a == greedy_cur_ ? 1.0 - ps.epsilon : 0.0);
+          pi[a] = ps.epsilon / static_cast<double>(n) + (a == greedy ? 1.0 - ps.epsilon : 0.0);
         break;
       case PolicySpec::Kind::kSoftmax: {
-        const double qmax = q_cur_[greedy_cur_];
+        const double qmax = q[greedy];
         double sum = 0.0;
         for (std::size_t a = 0; a < n; ++a) {
-          pi[a] = std::exp((q_cur_[a] - qmax) / ps.temperature);
+          pi[a] = std::exp((q[a] - qmax) / ps.temperature);
           sum += pi[a];
         }
         for (std::size_t a = 0; a < n; ++a) pi[a] /= sum;
         if (!std::isfinite(sum) || sum <= 0.0)
-          for (std::size_t a = 0; a < n; ++a) pi[a] = a == greedy_cur_ ? 1.0 : 0.0;
+          for (std::size_t a = 0; a < n; ++a) pi[a] = a == greedy ? 1.0 : 0.0;
         break;
       }
       case PolicySpec::Kind::kFixed:

@@ -73,6 +73,14 @@ class Unit {
   // The online-return step of this step, for the serial path (a ReturnSink
   // is not thread-safe). Called after every unit's step(), in unit order.
   virtual void returns_step(const StepFrame& f, ReturnSink* sink) = 0;
+  // The values at a state the stream did not reach (engine/probe.h), from
+  // f.x_cur and f.phi_cur: writes the unit's demons' entries of f.values and
+  // its own policies' rows of f.pi_cur, and q(S, .) into `q` (n_actions, for
+  // an action-value unit; K scratch values for a prediction unit). Changes
+  // nothing of the unit.
+  virtual void probe(const StepFrame& f, std::span<double> q) const = 0;
+  // The length `q` must have for probe().
+  virtual std::size_t probe_size() const = 0;
   // A_t is known: action-value demons' predictions become q(S_t, A_t).
   virtual void act(std::size_t /*action*/, std::span<double> /*predictions*/) {}
   // The stream broke: traces restart and open returns are given up.

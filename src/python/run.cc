@@ -22,6 +22,8 @@
 #include <vector>
 
 #include "horde/engine/horde.h"
+#include "horde/run/evaluation.h"
+#include "horde/run/excursions.h"
 #include "horde/run/observers.h"
 #include "horde/run/runner.h"
 #include "horde/run/sources.h"
@@ -222,11 +224,56 @@ py::dict summary_dict(const RunSummary& s, const StreamInfo& info) {
   return d;
 }
 
+// The rollout evaluation's samples as arrays, and per demon its NRMSE over
+// the run and (control demons) its greedy score.
+py::dict evaluation_dict(const RolloutEvaluator& e, const HordeSpec& spec) {
+  const std::vector<EvaluationSample>& s = e.samples();
+  std::vector<std::int64_t> demon, step, length;
+  std::vector<double> prediction, ret;
+  std::vector<std::uint8_t> converged;
+  for (const EvaluationSample& x : s) {
+    demon.push_back(static_cast<std::int64_t>(x.demon));
+    step.push_back(static_cast<std::int64_t>(x.step));
+    length.push_back(x.length);
+    prediction.push_back(x.prediction);
+    ret.push_back(x.ret);
+    converged.push_back(x.converged ? 1 : 0);
+  }
+  const auto n = static_cast<py::ssize_t>(s.size());
+  py::dict d;
+  d["demon"] = to_numpy(std::move(demon), {n});
+  d["step"] = to_numpy(std::move(step), {n});
+  d["prediction"] = to_numpy(std::move(prediction), {n});
+  d["return"] = to_numpy(std::move(ret), {n});
+  d["length"] = to_numpy(std::move(length), {n});
+  d["converged"] = to_numpy(std::move(converged), {n}).attr("astype")("bool");
+  py::dict nrmse, floor, score, why;
+  for (std::size_t k = 0; k < spec.demons.size(); ++k) {
+    nrmse[py::str(spec.demons[k].name)] = e.nrmse(k);
+    floor[py::str(spec.demons[k].name)] = e.curves().floor(k);
+    if (spec.demons[k].kind == DemonSpec::Kind::kControl)
+      score[py::str(spec.demons[k].name)] = e.greedy_score(k);
+    if (const std::string r = e.reason(k); !r.empty()) why[py::str(spec.demons[k].name)] = r;
+  }
+  d["nrmse"] = nrmse;
+  d["floor"] = floor;
+  d["greedy_score"] = score;
+  d["not_evaluated"] = why;
+  d["policies"] = e.policies();
+  d["states"] = e.states();
+  d["skipped"] = e.skipped();
+  d["rollout_steps"] = e.rollout_steps();
+  d["seconds"] = e.seconds();
+  return d;
+}
+
 py::dict run(py::handle self, py::handle robot, py::handle log, py::handle live, py::handle steps,
              py::handle seed, py::handle settings, py::handle noise, py::handle checkpoint,
              py::handle every, py::handle resume, py::handle record, py::handle predictions,
              py::handle returns, py::handle demons, py::handle progress,
-             py::handle behaviour_policy) {
+             py::handle behaviour_policy, py::handle evaluate, py::handle evaluate_budget,
+             py::handle evaluate_horizon, py::handle excursions, py::handle excursion_probability,
+             py::handle excursion_steps, py::handle recovery, py::handle excursion_csv) {
   const HordeHandle h = horde_handle(self);
   h.busy->check_idle();
   Horde& horde = *h.horde;
@@ -263,6 +310,19 @@ py::dict run(py::handle self, py::handle robot, py::handle log, py::handle live,
                         .record = optional_path(record)};
   if (!behaviour_policy.is_none())
     options.behaviour_policy = text_arg(behaviour_policy, "behaviour_policy");
+  if (!excursions.is_none()) {
+    ExcursionOptions& x = options.excursions;
+    x.policy = text_arg(excursions, "excursions");
+    x.probability = number(excursion_probability, "excursion_probability");
+    x.steps = count(excursion_steps, "excursion_steps");
+    const auto r = py::cast<std::pair<std::uint64_t, std::uint64_t>>(recovery);
+    x.recovery_min = r.first;
+    x.recovery_max = r.second;
+    x.csv = optional_path(excursion_csv);
+    // The stream goes on through excursions and recoveries: steps= counts
+    // the learned ones (the runner's limit), not the robot's.
+    if (!src.robot.empty()) src.steps = 0;
+  }
   if (options.checkpoint_every > 0 && options.checkpoint_dir.empty())
     raise(PyExc_ValueError, "every needs checkpoint=DIR");
   if (Status s = check_outputs_spare_log(src.log, {}, options.record); !s.ok()) raise_status(s);
@@ -273,9 +333,21 @@ py::dict run(py::handle self, py::handle robot, py::handle log, py::handle live,
   std::vector<std::string> warnings;
   options.warn = [&warnings](const std::string& m) { warnings.push_back(m); };
 
+  EvaluationOptions eval{.every = count(evaluate, "evaluate"),
+                         .budget = number(evaluate_budget, "evaluate_budget"),
+                         .horizon = count(evaluate_horizon, "evaluate_horizon"),
+                         .seed = src.seed,
+                         .keep_samples = true};
+  if (eval.every > 0 && src.robot.empty())
+    raise(PyExc_ValueError,
+          "evaluate: rollouts need a simulated robot (robot=NAME); a log or a live robot has "
+          "only its counted returns (returns=True)");
+
   BusyScope busy(*h.busy);
   auto runner = value_or_raise(Runner::create(horde, std::move(options)), StatusContext::kFile);
   auto stream = value_or_raise(open_source(src, spec, runner->resumed_at()));
+  auto evaluator = value_or_raise(evaluation_for(horde, *stream, eval));
+  runner->set_state_hook(evaluator.get());
   PredictionArrays pred(kept);
   ReturnArrays rets(kept, spec.demons.size());
   ProgressLine line({.end_known = src.steps > 0 && src.log.empty(),
@@ -304,13 +376,38 @@ py::dict run(py::handle self, py::handle robot, py::handle log, py::handle live,
   }
   if (want_predictions) pred.hand_over(out);
   if (want_returns) out["returns"] = rets.hand_over();
+  if (evaluator) out["evaluation"] = evaluation_dict(*evaluator, spec);
+  if (const Excursions* x = runner->excursions()) {
+    py::dict d;
+    d["excursions"] = x->excursions();
+    d["excursion_steps"] = x->excursion_steps();
+    d["recovery_steps"] = x->recovery_steps();
+    d["samples"] = x->samples();
+    py::dict nrmse;
+    const EvaluationCurves& c = x->curves();
+    for (std::size_t k : x->demons()) {
+      double n = 0.0, sse = 0.0;
+      for (std::size_t w = 0; w < c.window_end.size(); ++w) {
+        n += c.n[w * c.n_demons + k];
+        sse += c.sse[w * c.n_demons + k];
+      }
+      nrmse[py::str(spec.demons[k].name)] =
+          n > 0 ? std::sqrt(sse / n) / c.normaliser(k) : std::nan("");
+    }
+    d["nrmse"] = nrmse;
+    d["summary"] = x->summary_text(horde);
+    out["excursions"] = d;
+  }
   return out;
 }
 
 constexpr const char* kRunDoc =
     R"(run(*, robot=None, log=None, live=None, steps=0, seed=1, settings=None, noise=1.0,
     checkpoint=None, every=0, resume=None, record=None, predictions=True,
-    returns=False, demons=None, progress=False, behaviour_policy=None) -> dict
+    returns=False, demons=None, progress=False, behaviour_policy=None,
+    evaluate=0, evaluate_budget=8.0, evaluate_horizon=0, excursions=None,
+    excursion_probability=0.01, excursion_steps=100, recovery=(100, 200),
+    excursion_csv=None) -> dict
 
 Runs the horde on one stream as `horde run` does (docs/run.md): a simulated
 robot (robot=NAME, steps=N required; its action set and time step fitted to
@@ -329,7 +426,21 @@ missed_deadlines, late_observations), events, source, seed, warnings; with
 predictions=True, "predictions" (steps x demons, float64; NaN for a skipped
 observation), "steps", "time" and "demons" (the columns: demons=, else those
 with output = true, as `horde run --out` writes); with returns=True,
-"returns": arrays demon, t, closed_at, prediction, return, weight.
+"returns": arrays demon, t, closed_at, prediction, return, weight; with
+evaluate=N on a simulated robot, rollout evaluation every N steps
+(docs/run.md, "Rollout evaluation"; at most evaluate_budget rollout steps per
+step, rollouts of at most evaluate_horizon steps): "evaluation", a dict of
+arrays demon, step, prediction, return, length, converged (one row per demon
+and evaluation state), and nrmse, floor (the NRMSE a perfect predictor would have: the spread
+of repeated rollouts), greedy_score and not_evaluated by demon
+name, policies, states, skipped, rollout_steps, seconds. With
+excursions=POLICY (a simulated or live robot), the excursion method
+(docs/run.md, "Excursions"): with probability excursion_probability per
+learned step the run follows POLICY for at most excursion_steps steps, then
+the behaviour for recovery=(MIN, MAX) steps, neither learned from; steps=
+counts learned steps; "excursions": excursions, excursion_steps,
+recovery_steps, samples, nrmse by demon, summary (and every sample in
+excursion_csv).
 Errors are the CLI's messages as exceptions; the GIL is released meanwhile.
 A KeyboardInterrupt (Ctrl-C) stops the run after a whole step: the
 checkpoint is saved (with checkpoint=DIR) and the KeyboardInterrupt is then
@@ -349,7 +460,12 @@ void add_run(py::module_& m) {
           py::arg("noise") = 1.0, py::arg("checkpoint") = py::none(), py::arg("every") = 0,
           py::arg("resume") = py::none(), py::arg("record") = py::none(),
           py::arg("predictions") = true, py::arg("returns") = false, py::arg("demons") = py::none(),
-          py::arg("progress") = false, py::arg("behaviour_policy") = py::none(), kRunDoc));
+          py::arg("progress") = false, py::arg("behaviour_policy") = py::none(),
+          py::arg("evaluate") = 0, py::arg("evaluate_budget") = 8.0,
+          py::arg("evaluate_horizon") = 0, py::arg("excursions") = py::none(),
+          py::arg("excursion_probability") = 0.01, py::arg("excursion_steps") = 100,
+          py::arg("recovery") = py::make_tuple(100, 200), py::arg("excursion_csv") = py::none(),
+          kRunDoc));
 }
 
 }  // namespace horde::python

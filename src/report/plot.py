@@ -79,8 +79,25 @@ def draw_bars(ax, s, rows):
     return len(bars)
 
 
-def draw_series(ax, s, xlim=None):
-    """Draws one series; returns the number of points drawn."""
+def smoothed(xs, ys, k):
+    """A centred moving average over k points: each the mean of itself and up
+    to k // 2 neighbours on each side (fewer at the ends), a neighbour being
+    within k // 2 x-steps (the smallest spacing of xs), so that the points of
+    a sparse series, far apart, are not averaged together."""
+    h = k // 2
+    steps = [b - a for a, b in zip(xs, xs[1:]) if b > a]
+    reach = h * min(steps) * (1 + 1e-9) if steps else 0.0
+    out = []
+    for i in range(len(ys)):
+        part = [ys[j] for j in range(max(0, i - h), min(len(ys), i + h + 1))
+                if abs(xs[j] - xs[i]) <= reach]
+        out.append(sum(part) / len(part))
+    return out
+
+
+def draw_series(ax, s, xlim=None, drawn_ys=None):
+    """Draws one series; returns the number of points drawn (the y values
+    drawn are added to drawn_ys)."""
     all_rows = table(s["csv"])
     if all_rows:
         for key in ("x", "y", "yerr", "split_by", "times"):
@@ -119,6 +136,10 @@ def draw_series(ax, s, xlim=None):
         if s.get("style") != "points":
             pts.sort(key=lambda p: p[0])
         xs, ys, es = zip(*pts)
+        if (s.get("smooth") or 0) > 1:
+            ys = tuple(smoothed(list(xs), list(ys), int(s["smooth"])))
+        if drawn_ys is not None:
+            drawn_ys.extend(ys)
         label = s.get("label") or s["y"]
         if key != "":
             label = key if not s.get("label") else f"{s['label']} {key}"
@@ -134,6 +155,15 @@ def draw_series(ax, s, xlim=None):
             line = ax.plot(xs, ys, "--", linewidth=1, label=label)
         elif style == "thin":
             line = ax.plot(xs, ys, ":", linewidth=0.8, alpha=0.7, label=label)
+        elif style == "errorbar":
+            # Markers joined by a line, yerr as error bars rather than a band.
+            ax.errorbar(xs, ys, yerr=es if s.get("yerr") else None, marker="o", markersize=4,
+                        capsize=3, label=label)
+            continue
+        elif len(pts) == 1 or ((s.get("smooth") or 0) > 1 and len(pts) <= 3):
+            # A line of one point does not show, nor does a learning curve
+            # of two or three windows among curves of a hundred: marked.
+            line = ax.plot(xs, ys, marker="o", markersize=4, label=label)
         else:
             line = ax.plot(xs, ys, label=label)
         if s.get("yerr") and any(es):
@@ -153,12 +183,15 @@ def draw_axes(ax, spec):
     """One plot of a spec (or of one of its panels) on `ax`."""
     ax.set_prop_cycle(_CYCLE)
     xlim = spec.get("xlim") or None
-    counts = [draw_series(ax, s, xlim) for s in spec["series"]]
+    ys = []
+    counts = [draw_series(ax, s, xlim, ys) for s in spec["series"]]
     for v in spec.get("vlines", []):
         ax.axvline(v, linestyle=":", color="gray", linewidth=1)
     if spec.get("logx"):
         ax.set_xscale("log", base=2)
-    if spec.get("logy") and any(counts):
+    positive = [y for y in ys if y > 0]
+    wide = bool(positive) and max(positive) > 10 * min(positive)
+    if (spec.get("logy") or (spec.get("logy_if_wide") and wide)) and any(counts):
         ax.set_yscale("log")
     if xlim:
         ax.set_xlim(xlim[0], xlim[1])
@@ -192,7 +225,12 @@ def draw(spec):
         fig, ax = plt.subplots(figsize=(spec.get("width") or 6.4, spec.get("height") or 4.0),
                                dpi=100)
         draw_axes(ax, spec)
-    fig.tight_layout()
+    if panels and spec.get("title") and height > 10:
+        # In a tall figure tight_layout() lays the title over the first
+        # panel's: keep a fixed 0.45 inch for it.
+        fig.tight_layout(rect=(0, 0, 1, 1 - 0.45 / height))
+    else:
+        fig.tight_layout()
     fig.savefig(spec["file"])
     plt.close(fig)
 

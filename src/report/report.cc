@@ -57,7 +57,7 @@ Status write_file(const std::string& path, const std::string& text) {
 
 nlohmann::json to_json(const PlotSpec& p) {
   nlohmann::json series = nlohmann::json::array();
-  for (const PlotSeries& s : p.series)
+  for (const PlotSeries& s : p.series) {
     series.push_back({{"csv", s.csv},
                       {"x", s.x},
                       {"y", s.y},
@@ -67,10 +67,15 @@ nlohmann::json to_json(const PlotSpec& p) {
                       {"split_by", s.split_by},
                       {"style", s.style},
                       {"times", s.times}});
+    // Written only when set, so that the plots.json of a report that uses
+    // neither is as it was.
+    if (s.smooth > 1) series.back()["smooth"] = s.smooth;
+  }
   nlohmann::json j = {{"file", p.file},     {"title", p.title},   {"xlabel", p.xlabel},
                       {"ylabel", p.ylabel}, {"series", series},   {"logx", p.logx},
                       {"logy", p.logy},     {"vlines", p.vlines}, {"width", p.width},
                       {"height", p.height}, {"xlim", p.xlim},     {"legend", p.legend}};
+  if (p.logy_if_wide) j["logy_if_wide"] = true;
   if (!p.panels.empty()) {
     nlohmann::json panels = nlohmann::json::array();
     for (const PlotSpec& panel : p.panels) panels.push_back(to_json(panel));

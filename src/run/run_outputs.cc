@@ -7,6 +7,8 @@
 #include <system_error>
 #include <utility>
 
+#include "horde/run/evaluation.h"
+
 namespace horde {
 namespace {
 
@@ -24,6 +26,24 @@ bool holds_a_report(const std::filesystem::path& dir) {
 }
 
 }  // namespace
+
+RolloutResults rollout_results(const RolloutEvaluator& e) {
+  RolloutResults r{.curves = &e.curves(),
+                   .reasons = {},
+                   .greedy_scores = {},
+                   .policies = e.policies(),
+                   .every = e.options().every,
+                   .states = e.states(),
+                   .skipped = e.skipped(),
+                   .rollout_steps = e.rollout_steps(),
+                   .seconds = e.seconds(),
+                   .csv = e.options().csv};
+  for (std::size_t k = 0; k < e.curves().n_demons; ++k) {
+    r.reasons.push_back(e.reason(k));
+    r.greedy_scores.push_back(e.greedy_score(k));
+  }
+  return r;
+}
 
 std::string unused_report_dir(const std::string& dir) {
   if (!holds_a_report(dir)) return dir;
@@ -73,12 +93,15 @@ Result<std::string> RunOutputs::write_report(const Horde& horde, const StreamInf
                                              const RunSummary& summary, std::uint64_t seed,
                                              std::size_t threads) const {
   if (options_.report.empty()) return std::string();
+  std::optional<RolloutResults> rollouts;
+  if (options_.evaluation != nullptr) rollouts = rollout_results(*options_.evaluation);
   return write_run_report({.dir = options_.report,
                            .returns_csv = options_.returns,
                            .last_step = returns_.last_step(),
                            .plotted = options_.plotted,
                            .seed = seed,
-                           .threads = threads},
+                           .threads = threads,
+                           .rollouts = rollouts ? &*rollouts : nullptr},
                           horde, stream, summary, collector_.groups());
 }
 

@@ -59,7 +59,8 @@ struct Runner::Impl {
   std::vector<RunObserver*> observers;
   ReturnFanout fanout;
   RunSummary summary;
-  std::atomic<int> stop_requested{0};  // request_stop()
+  std::unique_ptr<Excursions> excursions;  // options.excursions, when on
+  std::atomic<int> stop_requested{0};      // request_stop()
 
   // The value of a pending stop request, 0 when none.
   int stop_now() const {
@@ -109,14 +110,30 @@ Result<std::unique_ptr<Runner>> Runner::create(Horde& horde, RunnerOptions optio
     impl->resumed_at = horde.counters().observations;
   }
   impl->rng.seed(o.seed * kGoldenGamma + impl->resumed_at);
+  if (!o.excursions.policy.empty()) {
+    if (o.replay)
+      return Status::InvalidArgument(fmt::format(
+          "excursions following \"{}\" need a robot that can be told what to do (a simulated "
+          "or a live robot): a log's actions are fixed",
+          o.excursions.policy));
+    if (o.behaviour != nullptr)
+      return Status::InvalidArgument(
+          "excursions recover by a policy of the horde file at states the horde does not "
+          "observe, which a Behaviour cannot be asked about: give behaviour_policy instead");
+    auto e = Excursions::create(horde, o.excursions, impl->policy);
+    if (!e.ok()) return e.status();
+    impl->excursions = std::move(e).value();
+  }
   return std::unique_ptr<Runner>(new Runner(std::move(impl)));
 }
 
 std::uint64_t Runner::resumed_at() const { return impl_->resumed_at; }
 const std::string& Runner::checkpoint_path() const { return impl_->checkpoint_path; }
 void Runner::add_observer(RunObserver* observer) { impl_->observers.push_back(observer); }
+void Runner::set_state_hook(StateHook* hook) { impl_->options.state_hook = hook; }
 Result<RunSummary> Runner::run(Stream& stream) { return impl_->run(stream); }
 const RunSummary& Runner::last_summary() const { return impl_->summary; }
+const Excursions* Runner::excursions() const { return impl_->excursions.get(); }
 void Runner::request_stop(int reason) {
   impl_->stop_requested.store(reason != 0 ? reason : -1, std::memory_order_relaxed);
 }
@@ -184,6 +201,11 @@ Result<RunSummary> Runner::Impl::run(Stream& stream) {
                        .steps = options.steps};
   for (RunObserver* o : observers)
     if (Status s = o->on_start(start); !s.ok()) return finish(s, stream, recorder.get());
+  if (excursions != nullptr)
+    if (Status s = excursions->start(horde, options.steps, options.seed, summary.resumed_at,
+                                     start.appending);
+        !s.ok())
+      return finish(s, stream, recorder.get());
 
   const std::size_t n_actions = spec.actions.size();
   std::vector<double> stream_sensors(info.sensors.size());
@@ -219,13 +241,45 @@ Result<RunSummary> Runner::Impl::run(Stream& stream) {
       }
       ++rows;
       if (rows <= skip_rows) continue;
-      ++learned;
+      if (excursions != nullptr && step.has_action) {
+        status = Status::InvalidArgument(fmt::format(
+            "{}: the robot chose its own action at step {}, and excursions following \"{}\" "
+            "need a robot that is told what to do",
+            info.source, horde.counters().observations, options.excursions.policy));
+        break;
+      }
       for (std::size_t i = 0; i < obs.size(); ++i) obs[i] = stream_sensors[column_of_sensor[i]];
+      if (excursions != nullptr && excursions->active()) {
+        // An excursion's or a recovery's state: not the horde's, nor the observers'.
+        std::size_t a = 0;
+        double b = 1.0;
+        if (Status s = excursions->off_step(obs, a, b); !s.ok()) {
+          status = s;
+          break;
+        }
+        if (Status s = source.act(stream_action[a], b); !s.ok()) {
+          status = s;
+          break;
+        }
+        continue;
+      }
+      ++learned;
       horde.observe(obs, sink);
       const std::uint64_t t = horde.counters().observations - 1;
+      if (options.state_hook != nullptr && horde.has_state())
+        if (Status s = options.state_hook->at_state(horde, t); !s.ok()) {
+          status = s;
+          break;
+        }
       std::size_t a = 0;
       double b = 1.0;
-      if (step.has_action) {
+      // Never at the run's last step: the excursion would have no end.
+      const bool excursion = excursions != nullptr && horde.has_state() &&
+                             (options.steps == 0 || learned < options.steps) &&
+                             excursions->begin(horde, t, a, b);
+      if (excursion) {
+        // A_t, b: the target policy's, drawn by the excursion.
+      } else if (step.has_action) {
         if (step.action >= horde_action.size() || horde_action[step.action] == kNone) {
           status = Status::InvalidArgument(
               fmt::format("{}: the robot took action \"{}\", which {} does not name", info.source,
@@ -279,6 +333,8 @@ Result<RunSummary> Runner::Impl::run(Stream& stream) {
           break;
         }
       if (!status.ok()) break;
+      // No transition spans an excursion; its open online returns are abandoned.
+      if (excursion) horde.break_trajectory();
       if (!checkpoint_path.empty() && options.checkpoint_every > 0 &&
           horde.counters().observations % options.checkpoint_every == 0)
         if (Status s = horde.save(checkpoint_path); !s.ok()) {
@@ -301,6 +357,10 @@ Result<RunSummary> Runner::Impl::finish(Status status, const Stream& stream,
   summary.events = stream.events();
   for (RunObserver* o : observers) {
     Status s = o->on_end(summary, status);
+    if (status.ok() && !s.ok()) status = s;
+  }
+  if (excursions != nullptr) {
+    Status s = excursions->finish();
     if (status.ok() && !s.ok()) status = s;
   }
   if (recorder != nullptr) {

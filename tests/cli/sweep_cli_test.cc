@@ -72,5 +72,50 @@ TEST(SweepCli, QuickShippedSweepRunsByItsNameWithOrWithoutToml) {
   EXPECT_EQ(RunHorde("sweep no-such-sweep --quiet").rc, 2);
 }
 
+// A user sweep of a shipped horde (found by its base name), run twice: the
+// second call reuses every cell and prints the same best setting.
+TEST(SweepCli, UserSweepRunsAndResumes) {
+  TempDir dir;
+  const std::string file = dir.Write("nex.toml", R"([sweep]
+horde = "nexting.toml"
+robot = "critterbot"
+steps = 200
+evaluation = "returns"
+demons = "ir0_in_*"
+[[sweep.grid]]
+demons = "*"
+alpha = [0.001, 0.01]
+)");
+  const std::string out = (dir.path() / "out").string();
+  testing::CommandResult r = RunHorde("sweep " + file + " --no-plots --quiet --out " + out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("2 cells (2 computed, 0 reused)"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(out + "/sensitivity.csv"));
+  const std::string best = r.out.substr(r.out.find("best setting"));
+  r = RunHorde("sweep " + file + " --no-plots --quiet --out " + out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("2 cells (0 computed, 2 reused)"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.substr(r.out.find("best setting")), best);
+}
+
+TEST(SweepCli, BadUserSweepKeyExitsTwoNamingFileAndKey) {
+  TempDir dir;
+  const std::string file = dir.Write("bad.toml", R"([sweep]
+horde = "nexting.toml"
+robot = "critterbot"
+steps = 200
+demons = "ir0_in_*"
+[[sweep.grid]]
+demons = "*"
+zeta = [0.5]
+)");
+  const testing::CommandResult r = RunHorde("sweep " + file + " --quiet");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("horde sweep: " + file +
+                       ":8:1: zeta: demon \"ir0_in_1\" (demons = \"*\") cannot take it"),
+            std::string::npos)
+      << r.err;
+}
+
 }  // namespace
 }  // namespace horde

@@ -202,6 +202,7 @@ class Horde {
   [[nodiscard]] Status restore(const std::string& path);
 
  private:
+  friend class HordeProbe;  // engine/probe.h: values at states the stream did not reach
   struct Impl;
   explicit Horde(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;

@@ -50,6 +50,7 @@
 #include <vector>
 
 #include "horde/learners/registry.h"
+#include "horde/questions/horde_spec.h"
 #include "horde/util/status.h"
 
 namespace horde {
@@ -92,6 +93,9 @@ struct SweepTask {
   std::string name;         // "thesis-dynamixel"
   std::string description;  // one line for `horde sweep --list-tasks`
   std::string x_name = "step";
+  // Anything else a cell's result depends on (a user sweep's horde file,
+  // source and metric): part of each cell file's key when not empty.
+  std::string key = {};
   std::vector<std::string> metrics = {"msre"};  // the first ranks settings
   bool lower_is_better = true;
   // The asymptotic value of a cell is the mean of its first metric over the
@@ -119,6 +123,8 @@ struct SweepLearner {
   std::vector<std::pair<std::string, std::vector<double>>> grid = {};  // name, values
 };
 
+struct UserSweep;  // below
+
 // A parsed sweep file.
 struct SweepSpec {
   std::string file = {};  // for messages
@@ -127,6 +133,9 @@ struct SweepSpec {
   std::uint64_t seed = 1;
   std::string facet = {};  // a parameter name, or empty
   std::vector<SweepLearner> learners = {};
+  // A user sweep (a [sweep] table): its horde, source and metric; null for
+  // a sweep of a built-in task.
+  std::shared_ptr<const UserSweep> user = {};
 
   // Every cell, run-major (all cells of run 0 first), so that a run's shared
   // data can be freed once its cells are done.
@@ -185,8 +194,77 @@ struct SweepResult {
 // A cell that fails stops the sweep with its status; finished cells stay.
 Result<SweepResult> run_sweep(const SweepSpec& spec, const SweepTask& task,
                               const SweepOptions& options);
-// The same, with the task the spec names (NotFound lists the tasks).
+// The same, with the task the spec names (NotFound lists the tasks), or the
+// user sweep's own task.
 Result<SweepResult> run_sweep(const SweepSpec& spec, const SweepOptions& options);
+
+// ---- user sweeps -------------------------------------------------------------------
+//
+// A sweep of one's own question: any horde file, a source, a grid over the
+// learner parameters of chosen demons, and a metric of chosen demons
+// (docs/sweeps.md):
+//
+//   [sweep]
+//   horde = "../hordes/nexting.toml"  # relative to the sweep file
+//   robot = "critterbot"               # a simulated robot, or log = "run.csv"
+//   steps = 3000
+//   runs = 3                           # seeds seed .. seed + runs - 1 (seed = 1)
+//   metric = "nrmse"                   # or "greedy_score" (a control demon's)
+//   demons = "ir0_in_*"                # the judged demons: the median over them
+//   [[sweep.grid]]
+//   demons = "*_in_*"                  # whose parameters the grid sets
+//   alpha = [0.001, 0.003, 0.01]
+//
+// The NRMSE of a demon is judged by rollouts (run/evaluation.h, every
+// max(steps / 100, 1) steps) on a simulated robot, by its counted online
+// returns (GroupErrors::final_nrmse) on a log or with evaluation =
+// "returns": RMSE over the last 10 % of the run / the deviation of the
+// demon's returns. One row per cell: x = the run's steps, the metric.
+
+// One axis of a user sweep's grid: a parameter of the demons one
+// [[sweep.grid]] entry selects.
+struct UserSweepAxis {
+  std::string name;                        // the column: the parameter, or "entry.parameter"
+  std::string param;                       // alpha, alpha_h, eta, beta, ..., lambda
+  std::string demons;                      // the entry's glob
+  std::vector<std::size_t> selected = {};  // the demons it sets (engine order)
+  std::vector<double> values = {};
+};
+
+struct UserSweep {
+  std::string file;        // the sweep file, for messages
+  std::string horde_file;  // as resolved
+  std::shared_ptr<const HordeSpec> horde;
+  std::string robot = {}, log = {};  // exactly one
+  double noise = 1.0;
+  std::uint64_t steps = 0;       // 0 with a log: all of it
+  std::string metric = "nrmse";  // or "greedy_score"
+  bool rollout = true;           // false: counted online returns
+  std::uint64_t every = 1;       // rollout evaluation states, in steps
+  double budget = 8.0;           // EvaluationOptions::budget
+  std::uint64_t horizon = 0;     // EvaluationOptions::horizon (0: the horde's)
+  std::string demons;            // the judged demons' glob
+  std::vector<std::size_t> judged = {};
+  std::vector<UserSweepAxis> axes = {};
+  std::string x;  // the sensitivity plots' axis
+  // A hash of the horde file's text and the log's size: with the rest, the
+  // key of each cell file, so that a changed horde or log is recomputed.
+  std::string fingerprint = {};
+};
+
+// Whether a sweep file's text is a user sweep (has a [sweep] table).
+bool is_user_sweep(std::string_view text);
+// Reads a user sweep: the horde file it names (relative to `file`'s folder,
+// else shipped under its base name), the source, the grid. Messages are
+// "file:line:column: key: what was expected".
+Result<SweepSpec> parse_user_sweep(std::string_view text, const std::string& file);
+// The task that runs a user sweep's cells.
+SweepTask user_sweep_task(const SweepSpec& spec);
+// '*' any run of characters, '?' one character, the rest itself.
+bool glob_match(std::string_view pattern, std::string_view name);
+// The metric of one cell, as run_sweep computes it: a fresh Horde with the
+// cell's parameters, run on the source with the cell's seed.
+Result<double> user_sweep_metric(const UserSweep& sweep, const SweepCell& cell);
 
 }  // namespace horde
 

@@ -70,6 +70,15 @@ class SignalFrame {
   std::span<double> values() { return values_; }
   std::span<const double> values() const { return values_; }
 
+  // Takes the signals and held readings of `other`, a frame of the same
+  // spec: a probe of states the stream did not reach starts from the
+  // engine's (engine/probe.h).
+  void copy_state_from(const SignalFrame& other) {
+    values_ = other.values_;
+    held_ = other.held_;
+    has_held_ = other.has_held_;
+  }
+
   // Visits the signals and the held readings ("engine/signals",
   // "engine/held_values", "engine/has_held") for checkpoints.
   void visit_state(StateVisitor& v);

@@ -72,6 +72,11 @@ struct PlotSeries {
   // of length x, the longest at the top.
   std::string style = "line";
   std::string times = {};  // a column that multiplies y (an importance-sampling weight)
+  // A centred moving average over this many points: each point the mean of
+  // itself and up to smooth / 2 neighbours on each side that lie within
+  // smooth / 2 x-steps (the smallest spacing of the series' x), so that the
+  // far-apart points of a sparse series stay as they are; 0 or 1: none.
+  int smooth = 0;
 };
 
 struct PlotSpec {
@@ -82,6 +87,9 @@ struct PlotSpec {
   std::vector<PlotSeries> series = {};
   bool logx = false;  // base 2
   bool logy = false;
+  // A log y axis only where the positive values drawn span more than a
+  // decade (a learning curve that falls from 10 to 0.3; not one near 1).
+  bool logy_if_wide = false;
   std::vector<double> vlines = {};  // x positions of dotted vertical lines
   std::string caption = {};         // the line under the figure in report.md
   double width = 0.0;               // inches; 0: 6.4 (one panel) or 10

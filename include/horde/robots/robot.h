@@ -94,6 +94,9 @@ class Robot {
   double time_step() const { return time_step_; }
   // Simulated seconds since the last reset().
   double time() const { return time_; }
+  // RobotOptions::noise as constructed: with the name, action set and time
+  // step, what a replica of this robot needs (restore() gives it the rest).
+  double noise() const { return noise_; }
 
   // Puts the robot at its start state and reseeds its noise: the same seed
   // gives the same episode. Settings keep their current values.

@@ -17,6 +17,8 @@
 
 namespace horde {
 
+class RolloutEvaluator;  // run/evaluation.h
+
 struct RunOutputOptions {
   std::string predictions;                  // each step's predictions; "" for none
   std::string returns;                      // each completed return; "" for none
@@ -26,7 +28,13 @@ struct RunOutputOptions {
   std::uint64_t every = 1;                  // write every Nth step's predictions
   std::uint64_t rotate_bytes = 0;           // start a new part of the predictions every N bytes
   std::optional<ProgressOptions> progress;  // none: no progress line
+  // The run's rollout evaluation (attached to the runner by its owner, which
+  // keeps it alive): with a report, its results judge the demons.
+  const RolloutEvaluator* evaluation = nullptr;
 };
+
+// The results of a finished evaluator, for the report. REQUIRES: the run is over.
+RolloutResults rollout_results(const RolloutEvaluator& evaluator);
 
 // Where the outputs go. A report folder that already holds an earlier run's
 // report (report.md, predictions.csv or returns.csv) is never written over:

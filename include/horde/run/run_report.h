@@ -108,6 +108,24 @@ Result<RunDemons> select_run_demons(const HordeSpec& spec, const std::vector<std
 std::string run_json(const Horde& horde, const StreamInfo& stream, const RunSummary& summary,
                      std::uint64_t seed, std::size_t threads);
 
+struct EvaluationCurves;  // run/evaluation.h
+
+// What a rollout evaluation (run/evaluation.h) gives the report, as plain
+// data (run_outputs.h's rollout_results() takes it from an evaluator): a
+// report can then be written from curves made by hand.
+struct RolloutResults {
+  const EvaluationCurves* curves = nullptr;  // required; outlives the report's writing
+  std::vector<std::string> reasons;   // (n_demons) why not evaluated by rollout, "" if it was
+  std::vector<double> greedy_scores;  // (n_demons) control demons' greedy score, else NaN
+  std::vector<std::string> policies;  // the rollout policies, in words
+  std::uint64_t every = 0;            // steps between evaluation states
+  std::uint64_t states = 0;           // evaluation states rolled out from
+  std::uint64_t skipped = 0;          // states skipped for the budget
+  std::uint64_t rollout_steps = 0;    // robot steps spent in rollouts
+  double seconds = 0.0;               // wall time spent evaluating
+  std::string csv;  // its samples (demon,step,prediction,return,length,converged); "": none
+};
+
 struct ReportInputs {
   std::string dir;          // where report.md and its files go
   std::string title;        // "horde run: 1099 demons on critterbot (simulated), 3000 steps"
@@ -115,18 +133,34 @@ struct ReportInputs {
   std::optional<std::uint64_t> last_step;  // its last step (ReturnsCsv::last_step())
   std::vector<std::string> plotted;        // demons whose prediction and return are plotted
   std::string run_json;                    // facts of the run, as a JSON object's text
+  // The run's rollout evaluation, when it had one: then the primary
+  // judgement of every demon (nullptr: the counted returns alone).
+  const RolloutResults* rollouts = nullptr;
 };
 
 // Writes DIR/demons.csv (every demon's error), DIR/groups.csv,
 // DIR/group_errors.csv (the group curves), DIR/final_errors.csv (each
 // group's error over the run), DIR/plotted.csv and DIR/run.json, then
 // report.md with predictions.png, group_errors.png and final_errors.png
-// drawn by the report layer's plot script. Returns the verdict, one line on
-// how the demons were judged ("1099 demons: 880 evaluated by their returns,
-// median final NRMSE 0.4; 219 no counted return"), which also opens
-// report.md. If Python or matplotlib is missing or the script fails,
-// report.md still has every table and the returned message also says why
-// (never an error: learning is done). IOError when a file cannot be written.
+// drawn by the report layer's plot script, and, when off-policy demons'
+// counted returns are in the returns file, return_lengths.csv and .png (their
+// lengths against the rollouts' when there are rollouts). Returns the
+// verdict, one line on how the demons were judged ("1099 demons: 880
+// evaluated by their returns, median final NRMSE 0.4; 219 no counted
+// return"), which also opens report.md.
+//
+// With `rollouts`, the rollout returns judge every demon they can:
+// evaluation_groups.csv and evaluation_groups.png (the group curves from the
+// rollouts), greedy_scores.csv and .png (control demons' greedy score per
+// window), demons.csv's columns rollout_samples, rollout_final_nrmse and
+// greedy_score, and a verdict "1099 demons: 1061 evaluated by rollout,
+// median final NRMSE 0.31; 3 frozen; ...". A demon's rollout NRMSE in a
+// window is sqrt(sse / n) / EvaluationCurves::normaliser(k); its final NRMSE
+// pools the windows that end in the last 10 % of the run (and the last).
+//
+// If Python or matplotlib is missing or the script fails, report.md still has
+// every table and the returned message also says why (never an error:
+// learning is done). IOError when a file cannot be written.
 Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
                                  const GroupErrors& groups);
 
@@ -139,6 +173,7 @@ struct RunReportRequest {
   std::vector<std::string> plotted;
   std::uint64_t seed = 0;  // recorded in run.json
   std::size_t threads = 1;
+  const RolloutResults* rollouts = nullptr;  // see ReportInputs
 };
 Result<std::string> write_run_report(const RunReportRequest& request, const Horde& horde,
                                      const StreamInfo& stream, const RunSummary& summary,

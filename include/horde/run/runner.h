@@ -42,6 +42,7 @@
 
 #include "horde/engine/horde.h"
 #include "horde/engine/online_return.h"
+#include "horde/run/excursions.h"
 #include "horde/streams/stream.h"
 #include "horde/util/status.h"
 
@@ -70,6 +71,16 @@ class Behaviour {
   // out of range (action >= the horde's actions, b outside (0, 1]) ends the
   // run with InvalidArgument. REQUIRES: horde.has_state().
   virtual ActionChoice choose(const Horde& horde, std::uint64_t t) = 0;
+};
+
+// Looks at S_t once the horde has observed it and before A_t is chosen: the
+// rollout evaluation of run/evaluation.h. It may step the stream's simulator
+// (Stream::simulator()) but must leave it as it found it, and must not
+// change the horde. An error ends the run as an observer's does.
+class StateHook {
+ public:
+  virtual ~StateHook() = default;
+  virtual Status at_state(const Horde& horde, std::uint64_t t) = 0;
 };
 
 // The facts of a run that observers need before its first step.
@@ -159,6 +170,15 @@ struct RunnerOptions {
   // `behaviour` replaces both (not owned).
   std::string behaviour_policy = {};
   Behaviour* behaviour = nullptr;
+  // Called at every S_t (not after a skipped observation), after observe()
+  // and before A_t is chosen (not owned; nullptr: none).
+  StateHook* state_hook = nullptr;
+  // The excursion method (run/excursions.h): with a policy, the run leaves
+  // the behaviour now and then to follow it and measure its demons' true
+  // returns, steps the horde never learns from. Refused for a log (a log's
+  // actions are fixed) and with `behaviour` (recoveries follow a policy of
+  // the file at states the horde does not observe).
+  ExcursionOptions excursions = {};
   // Checked once per step, before reading S_t (a relaxed load): when it
   // holds a non-zero value the run ends as if the step limit were reached:
   // outputs flushed, the checkpoint saved, RunSummary::stop_signal set. The
@@ -190,6 +210,9 @@ class Runner {
 
   // Observers are called in the order they were added. Not owned.
   void add_observer(RunObserver* observer);
+  // Replaces RunnerOptions::state_hook (for a hook made once the stream is
+  // open, as rollout evaluation is). Not owned; nullptr: none.
+  void set_state_hook(StateHook* hook);
 
   // Runs until options.steps steps or the end of the stream. Errors name the
   // stream and what was wrong: a sensor or action the stream lacks, a bad
@@ -200,6 +223,8 @@ class Runner {
   // a new trajectory.
   Result<RunSummary> run(Stream& stream);
   const RunSummary& last_summary() const;
+  // The excursions' samples and counts; nullptr without excursions.
+  const Excursions* excursions() const;
 
   // Asks the run in progress (or the next one) to stop after its current
   // step, as RunnerOptions::stop does; `reason` (non-zero, a signal's number

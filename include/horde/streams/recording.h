@@ -56,6 +56,7 @@ class RecordingStream final : public Stream {
   std::vector<std::pair<std::string, std::uint64_t>> events() const override {
     return inner_.events();
   }
+  Robot* simulator() override { return inner_.simulator(); }
 
   // Flushes the log and writes the sidecar. Idempotent.
   Status close();

@@ -33,6 +33,7 @@ class RobotStream final : public Stream {
   }
 
   Robot& robot() { return *robot_; }
+  Robot* simulator() override { return robot_.get(); }
 
  private:
   std::unique_ptr<Robot> robot_;

@@ -29,6 +29,8 @@
 
 namespace horde {
 
+class Robot;  // robots/robot.h
+
 // What a stream carries, known once it is open.
 struct StreamInfo {
   std::string source;                // for messages: "critterbot (simulated)", "log run.csv"
@@ -81,6 +83,11 @@ class Stream {
   // Events the source counts itself, by name: a simulated robot's
   // Robot::counters() (physics resets, the Lego robot's manual resets).
   virtual std::vector<std::pair<std::string, std::uint64_t>> events() const { return {}; }
+
+  // The simulated robot behind the stream, which rollout evaluation
+  // (run/evaluation.h) may step from a snapshot and restore; nullptr for a
+  // log or a live robot, where no rollout is possible.
+  virtual Robot* simulator() { return nullptr; }
 };
 
 }  // namespace horde

@@ -46,7 +46,9 @@ std::optional<double> parse_double(std::string_view s) {
 }  // namespace
 
 std::string cell_key(const SweepTask& task, bool quick, const SweepCell& cell) {
-  return fmt::format("task={} quick={} seed={}: {}", task.name, quick ? 1 : 0, cell.seed,
+  // A built-in task's key has no `key` part, so its earlier files stay valid.
+  return fmt::format("task={}{} quick={} seed={}: {}", task.name,
+                     task.key.empty() ? "" : " key=" + task.key, quick ? 1 : 0, cell.seed,
                      cell.id());
 }
 

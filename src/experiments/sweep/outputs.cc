@@ -335,6 +335,22 @@ std::string spec_toml(const SweepSpec& spec) {
 // The text of the sweep file, when it can be found (on disk, or shipped in
 // the binary) and says exactly what was run; else the regenerated spec.
 std::string spec_text(const SweepSpec& spec) {
+  if (spec.user != nullptr) {
+    // A user sweep is its file: the horde and source it names are not
+    // written out again.
+    std::error_code ec;
+    std::ifstream in(spec.file, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    if (in && fs::is_regular_file(spec.file, ec)) return s.str();
+    // A shipped sweep named on the command line, with or without ".toml".
+    const std::string base = fs::path(spec.file).filename().string();
+    for (const std::string& name : {base, base + ".toml"}) {
+      Result<std::string> shipped = experiments::shipped_text(name);
+      if (shipped.ok()) return std::move(shipped).value();
+    }
+    return fmt::format("# The user sweep {} (its text could not be read back)\n", spec.file);
+  }
   const std::string regenerated = spec_toml(spec);
   std::optional<std::string> original;
   std::error_code ec;
@@ -365,6 +381,62 @@ std::string facet_suffix(const SweepSpec& spec, double f) {
 std::string facet_title(const SweepSpec& spec, double f) {
   if (std::isnan(f)) return "";
   return fmt::format(", {} = {}", spec.facet, f);
+}
+
+// A user sweep's sensitivity.csv: the metric of each setting against its
+// value of the x axis, one line per value of the other axes (the horde's
+// name when there are none), with the standard error over runs.
+Table user_sensitivity_table(const SweepSpec& spec, const std::vector<SweepSetting>& settings) {
+  const UserSweep& u = *spec.user;
+  Table t({"line", "x", "value", "stderr", "diverged", "setting"});
+  for (const SweepSetting& st : settings) {
+    std::string line;
+    for (const auto& [n, v] : st.params)
+      if (n != u.x) line += fmt::format("{}{}={}", line.empty() ? "" : " ", n, v);
+    if (line.empty()) line = st.learner;
+    t.add({line, param_of(st, u.x), st.diverged ? kNaN : st.asymptotic,
+           st.diverged ? kNaN : st.asymptotic_stderr, std::int64_t{st.diverged ? 1 : 0},
+           setting_params(st)});
+  }
+  return t;
+}
+
+void declare_user_plots(Report& report, const SweepSpec& spec, const SweepTask& task,
+                        const std::vector<SweepSetting>& settings) {
+  const UserSweep& u = *spec.user;
+  bool positive = true, several = false;
+  double first = kNaN;
+  for (const SweepSetting& st : settings) {
+    const double x = param_of(st, u.x);
+    positive = positive && x > 0.0;
+    if (std::isnan(first)) first = x;
+    several = several || x != first;
+  }
+  const std::string what =
+      fmt::format("{} of {}", task.metrics[0] == "nrmse" ? "NRMSE" : "greedy score", u.demons);
+  report.plot(
+      {.file = "sensitivity.png",
+       .title = fmt::format("Sensitivity of the {} to {}", what, u.x),
+       .xlabel = u.x,
+       .ylabel = fmt::format("{}{}", u.judged.size() > 1 ? "median " : "", what),
+       .series = {{.csv = "sensitivity.csv",
+                   .x = "x",
+                   .y = "value",
+                   .label = "",
+                   .yerr = "stderr",
+                   .where = {},
+                   .split_by = "line",
+                   .style = "errorbar"}},
+       .logx = positive && several,
+       .caption = fmt::format(
+           "The {} (the median over the {} judged demon{}, {}) at each {}, mean over {} run{} "
+           "with standard-error bars; one line per value of the other axes. Settings where a "
+           "judged demon diverged are left out (sensitivity.csv marks them).",
+           what, u.judged.size(), u.judged.size() == 1 ? "" : "s",
+           task.metrics[0] == "greedy_score" ? "by greedy rollouts"
+           : u.rollout                       ? "by rollouts"
+                                             : "by counted online returns",
+           u.x, spec.runs, spec.runs == 1 ? "" : "s")});
 }
 
 void declare_plots(Report& report, const SweepSpec& spec, const SweepTask& task,
@@ -408,6 +480,35 @@ void declare_plots(Report& report, const SweepSpec& spec, const SweepTask& task,
   }
 }
 
+// report.md of a user sweep: one value per cell, so no learning curves.
+Status write_user_report(Report& report, const SweepSpec& spec, const SweepTask& task,
+                         const SweepOptions& options, const Grouped& g, const SweepResult& result,
+                         const Table& best, std::size_t diverged) {
+  report.text(fmt::format(
+      "{}.\n\nSweep file `{}`: {} settings, {} run{} (seeds {} .. {}), {} cells ({} computed by "
+      "this call, {} reused from `cells/`), {:.1f} s wall. Each cell is one run of a fresh "
+      "horde with the setting's parameters; its value is the {} ({} is better). {} of {} "
+      "settings diverged (a judged demon froze) and are never chosen.",
+      task.description, spec.file, g.settings.size(), spec.runs, spec.runs == 1 ? "" : "s",
+      spec.seed, spec.seed + spec.runs - 1, result.cells, result.computed, result.reused,
+      result.wall_seconds, task.metrics[0], task.lower_is_better ? "lower" : "higher", diverged,
+      g.settings.size()));
+  report.heading("Best setting");
+  report.table(best);
+  report.heading("Figures");
+  declare_user_plots(report, spec, task, g.settings);
+  report.heading("Files");
+  report.text(
+      "- `results.csv`: one row per cell: the horde, each axis, run, step (the run's steps), " +
+      task.metrics[0] +
+      ".\n"
+      "- `settings.csv`: one row per setting: its mean over runs (`asymptotic`) and standard "
+      "error, whether it diverged.\n"
+      "- `best.csv`: the best setting; `sensitivity.csv`: what the figure draws.\n"
+      "- `sweep.toml`: the sweep file; `cells/`: one file per cell, reused on restart.");
+  return report.finish(options.plots);
+}
+
 }  // namespace
 
 Status write_outputs(const SweepSpec& spec, const SweepTask& task, const SweepOptions& options,
@@ -427,7 +528,9 @@ Status write_outputs(const SweepSpec& spec, const SweepTask& task, const SweepOp
   const Table settings = settings_table(params, g.settings);
   const Table best = best_table(spec, params, g.settings, result.best);
   const Table curves = curves_table(result.best, g, rows, facets);
-  const Table sensitivity = sensitivity_table(spec, task, g.settings, facets);
+  const Table sensitivity = spec.user != nullptr
+                                ? user_sensitivity_table(spec, g.settings)
+                                : sensitivity_table(spec, task, g.settings, facets);
   const std::pair<const char*, const Table*> csvs[] = {{"settings.csv", &settings},
                                                        {"best.csv", &best},
                                                        {"curves.csv", &curves},
@@ -439,6 +542,8 @@ Status write_outputs(const SweepSpec& spec, const SweepTask& task, const SweepOp
 
   std::size_t diverged = 0;
   for (const SweepSetting& s : g.settings) diverged += s.diverged ? 1 : 0;
+  if (spec.user != nullptr)
+    return write_user_report(report, spec, task, options, g, result, best, diverged);
   report.text(fmt::format(
       "{}\n\nTask `{}`{}: {} learners, {} settings, {} run{}, {} cells ({} computed by this call, "
       "{} reused from `cells/`), {:.1f} s wall. Settings are ranked by their asymptotic {} (the "

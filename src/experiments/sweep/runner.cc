@@ -346,6 +346,7 @@ Result<SweepResult> run_sweep(const SweepSpec& spec, const SweepTask& task,
 }
 
 Result<SweepResult> run_sweep(const SweepSpec& spec, const SweepOptions& options) {
+  if (spec.user != nullptr) return run_sweep(spec, user_sweep_task(spec), options);
   const SweepTask* task = find_sweep_task(spec.task);
   if (task == nullptr) {
     std::string names;
