@@ -112,6 +112,7 @@ int run(RunFlags f) {
   if (!evaluator.ok()) return fail(evaluator.status());
   runner.set_state_hook(evaluator.value().get());
   outputs.evaluation = evaluator.value().get();
+  outputs.excursions = runner.excursions();
   RunOutputs run_outputs(outputs);
   run_outputs.attach(runner);
   Result<RunSummary> result = runner.run(stream);

@@ -101,7 +101,8 @@ Result<std::string> RunOutputs::write_report(const Horde& horde, const StreamInf
                            .plotted = options_.plotted,
                            .seed = seed,
                            .threads = threads,
-                           .rollouts = rollouts ? &*rollouts : nullptr},
+                           .rollouts = rollouts ? &*rollouts : nullptr,
+                           .excursions = options_.excursions},
                           horde, stream, summary, collector_.groups());
 }
 

@@ -265,8 +265,10 @@ constexpr const char* kExplanation =
     "return and 0 is perfect. Off-policy demons count only returns along which the behaviour "
     "followed their target policy, so a '-' marks a group whose returns never counted: "
     "off-policy demons with long horizons when the behaviour rarely keeps to their policy that "
-    "long, and control demons, whose greedy target it almost never follows; those are evaluated "
-    "by running their policies (`horde experiment`).";
+    "long, and control demons, whose greedy target it almost never follows. On a simulated "
+    "robot every demon is also judged by rollouts of its own target policy (below, and "
+    "docs/evaluation.md); on a log or a live robot, `--excursions POLICY` gives such returns "
+    "for one policy's demons.";
 
 // The returns file as plot.py reads it from the report's folder.
 std::string relative_to(const std::string& path, const std::string& dir) {
@@ -1077,6 +1079,37 @@ void counted_bias_section(const ReportInputs& in, const Horde& horde,
 
 }  // namespace
 
+// The demons of the excursions' policy against the excursions' returns.
+void excursion_section(const Excursions& x, const Horde& horde, Report& report) {
+  const HordeSpec& spec = horde.spec();
+  const EvaluationCurves& c = x.curves();
+  const ExcursionOptions& o = x.options();
+  report.heading("Excursions");
+  report.text(fmt::format(
+      "With probability {:g} per learned step the behaviour handed over to \"{}\" for an "
+      "excursion of at most {} steps, whose return is a sample for the state it started from, "
+      "then recovered for {} to {} steps of behaviour; neither was learned from (Rafiee's "
+      "thesis, chapter 8; docs/run.md). {} excursions, {} excursion steps, {} recovery steps. "
+      "Each demon's NRMSE is its RMSE against these returns over the deviation of all of them; "
+      "every sample is in `{}`.",
+      o.probability, o.policy, o.steps, o.recovery_min, o.recovery_max, x.excursions(),
+      x.excursion_steps(), x.recovery_steps(),
+      o.csv.empty() ? std::string("(not written)")
+                    : std::filesystem::path(o.csv).filename().string()));
+  Table t({"demon", "excursion returns", "RMSE", "NRMSE", "NRMSE against counted returns"});
+  for (std::size_t k : x.demons()) {
+    double n = 0.0, sse = 0.0;
+    for (std::size_t w = 0; w < c.window_end.size(); ++w) {
+      n += c.n[w * c.n_demons + k];
+      sse += c.sse[w * c.n_demons + k];
+    }
+    const double rmse = n > 0 ? std::sqrt(sse / n) : kNaN;
+    t.add({spec.demons[k].name, fmt::format("{:.0f}", n), cell(rmse), cell(rmse / c.normaliser(k)),
+           cell(nrmse(horde.return_stats(k)))});
+  }
+  report.table(t, 20);
+}
+
 Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
                                  const GroupErrors& groups) {
   const RolloutResults* ro = in.rollouts;
@@ -1293,6 +1326,7 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
     report.table(t, std::numeric_limits<std::size_t>::max());
   }
   if (!lengths.shown.empty()) counted_bias_section(in, horde, lengths, report);
+  if (in.excursions != nullptr) excursion_section(*in.excursions, horde, report);
   if (!in.plotted.empty()) {
     Table t({"demon", "learner", "returns", "RMSE", "NRMSE", "mean prediction", "mean return"});
     for (std::size_t d = 0; d < rows.size(); ++d)
@@ -1331,7 +1365,8 @@ Result<std::string> write_run_report(const RunReportRequest& request, const Hord
        .last_step = request.last_step,
        .plotted = request.plotted,
        .run_json = run_json(horde, stream, summary, request.seed, request.threads),
-       .rollouts = request.rollouts},
+       .rollouts = request.rollouts,
+       .excursions = request.excursions},
       horde, groups);
 }
 

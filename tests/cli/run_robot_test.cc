@@ -2,6 +2,7 @@
 // run's report, and `horde robots`, each run as a process.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -270,6 +271,42 @@ TEST_F(HordeRunRobot, RobotsListsEveryRobotWithItsSensorsAndActions) {
       Run("robots dynamixel --picture " + Path("d.ppm") + " --width 64 --height 48", &out, &err), 0)
       << err;
   EXPECT_EQ(std::filesystem::file_size(Path("d.ppm")), 64u * 48 * 3 + 13);
+}
+
+// The CLI's evaluations reach the report: rollouts judge every demon (the
+// verdict and demons.csv say so, evaluation.csv holds a row per demon and
+// state), and excursions get their own section, counting the samples of
+// excursions.csv.
+TEST_F(HordeRunRobot, RolloutsAndExcursionsReachTheReport) {
+  std::string out, err;
+  ASSERT_EQ(
+      Run("run " + Path("h.toml") + " --robot critterbot --steps 600 --evaluate 50 --report " +
+              Path("rep") + " --quiet",
+          &out, &err),
+      0)
+      << err;
+  EXPECT_NE(err.find("3 demons: 3 evaluated by rollout (12 evaluation states)"), std::string::npos)
+      << err;
+  const std::string eval = Slurp(Path("rep/evaluation.csv"));
+  EXPECT_EQ(std::count(eval.begin(), eval.end(), '\n'), 1 + 3 * 12);
+  EXPECT_NE(Slurp(Path("rep/demons.csv")).find(",rollout_final_nrmse,rollout_floor,"),
+            std::string::npos);
+
+  ASSERT_EQ(Run("run " + Path("h.toml") +
+                    " --robot critterbot --steps 2000 --evaluate 0 --excursions forward "
+                    "--excursion-probability 0.02 --recovery 10:20 --report " +
+                    Path("exc") + " --quiet",
+                &out, &err),
+            0)
+      << err;
+  const std::string md = Slurp(Path("exc/report.md"));
+  ASSERT_NE(md.find("## Excursions"), std::string::npos) << md;
+  EXPECT_EQ(md.find("## Rollout evaluation"), std::string::npos);
+  const std::string samples = Slurp(Path("exc/excursions.csv"));
+  std::size_t tto = 0, pos = 0;
+  while ((pos = samples.find("\ntime_to_obstacle,", pos)) != std::string::npos) ++tto, ++pos;
+  ASSERT_GT(tto, 5u);
+  EXPECT_NE(md.find("| time_to_obstacle | " + std::to_string(tto) + " |"), std::string::npos) << md;
 }
 
 }  // namespace

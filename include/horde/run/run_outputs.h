@@ -31,6 +31,8 @@ struct RunOutputOptions {
   // The run's rollout evaluation (attached to the runner by its owner, which
   // keeps it alive): with a report, its results judge the demons.
   const RolloutEvaluator* evaluation = nullptr;
+  // The run's excursions (Runner::excursions()), for the report's section.
+  const Excursions* excursions = nullptr;
 };
 
 // The results of a finished evaluator, for the report. REQUIRES: the run is over.

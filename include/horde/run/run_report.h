@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "horde/engine/horde.h"
+#include "horde/run/excursions.h"
 #include "horde/run/runner.h"
 #include "horde/streams/stream.h"
 #include "horde/util/status.h"
@@ -136,6 +137,9 @@ struct ReportInputs {
   // The run's rollout evaluation, when it had one: then the primary
   // judgement of every demon (nullptr: the counted returns alone).
   const RolloutResults* rollouts = nullptr;
+  // The run's excursions (run/excursions.h), when it had some: a section of
+  // their demons' errors against the excursions' returns.
+  const Excursions* excursions = nullptr;
 };
 
 // Writes DIR/demons.csv (every demon's error), DIR/groups.csv,
@@ -174,6 +178,7 @@ struct RunReportRequest {
   std::uint64_t seed = 0;  // recorded in run.json
   std::size_t threads = 1;
   const RolloutResults* rollouts = nullptr;  // see ReportInputs
+  const Excursions* excursions = nullptr;    // see ReportInputs
 };
 Result<std::string> write_run_report(const RunReportRequest& request, const Horde& horde,
                                      const StreamInfo& stream, const RunSummary& summary,
