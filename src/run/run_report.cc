@@ -1253,6 +1253,39 @@ Result<std::string> write_report(const ReportInputs& in, const Horde& horde,
     report.heading(fig.title);
     report.plot(std::move(fig));
   }
+  if (ro && !ro->csv.empty() && !in.plotted.empty()) {
+    // Figure 2 of the Horde paper, with true returns: the prediction at each
+    // evaluation state against the return of the target policy from there,
+    // over the whole run (not only where the behaviour happened to follow).
+    const std::string samples = relative_to(ro->csv, in.dir);
+    PlotSpec fig{.file = "rollout_predictions.png",
+                 .title = "Prediction against the rollout return at each evaluation state"};
+    for (const std::string& name : in.plotted) {
+      const std::vector<std::string> where = {"demon=" + name, "converged=1"};
+      fig.panels.push_back({.file = {},
+                            .title = fmt::format("{} ({{n}} evaluation states)", name),
+                            .xlabel = "step",
+                            .series = {{.csv = samples,
+                                        .x = "step",
+                                        .y = "prediction",
+                                        .label = "prediction v(S_t)",
+                                        .where = where,
+                                        .style = "points"},
+                                       {.csv = samples,
+                                        .x = "step",
+                                        .y = "return",
+                                        .label = "rollout return G_t",
+                                        .where = where,
+                                        .style = "points"}}});
+    }
+    report.heading(fig.title);
+    report.text(
+        "Each point is one evaluation state: the demon's prediction when the behaviour reached "
+        "it, and the return its target policy got from there in a rollout (`evaluation.csv`). "
+        "Where the two clouds meet, the demon has learned its question on the states the "
+        "robot visits.");
+    report.plot(std::move(fig));
+  }
   if (ro) rollout_sections(in, horde, groups, *ro, *jr, rows, report);
   if (groups.any_nrmse()) {
     std::vector<bool> has_line(ng);

@@ -291,6 +291,11 @@ TEST_F(HordeRunRobot, RolloutsAndExcursionsReachTheReport) {
   EXPECT_EQ(std::count(eval.begin(), eval.end(), '\n'), 1 + 3 * 12);
   EXPECT_NE(Slurp(Path("rep/demons.csv")).find(",rollout_final_nrmse,rollout_floor,"),
             std::string::npos);
+  // The plotted demons' predictions against their rollout returns.
+  EXPECT_NE(Slurp(Path("rep/report.md"))
+                .find("## Prediction against the rollout return at each evaluation state"),
+            std::string::npos);
+  EXPECT_NE(Slurp(Path("rep/plots.json")).find("rollout_predictions.png"), std::string::npos);
 
   ASSERT_EQ(Run("run " + Path("h.toml") +
                     " --robot critterbot --steps 2000 --evaluate 0 --excursions forward "
