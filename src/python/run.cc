@@ -315,9 +315,11 @@ py::dict run(py::handle self, py::handle robot, py::handle log, py::handle live,
     x.policy = text_arg(excursions, "excursions");
     x.probability = number(excursion_probability, "excursion_probability");
     x.steps = count(excursion_steps, "excursion_steps");
-    const auto r = py::cast<std::pair<std::uint64_t, std::uint64_t>>(recovery);
-    x.recovery_min = r.first;
-    x.recovery_max = r.second;
+    if (!py::isinstance<py::sequence>(recovery) || py::len(recovery) != 2)
+      raise(PyExc_TypeError, "recovery: expected (MIN, MAX), two counts of steps");
+    const py::sequence r = py::reinterpret_borrow<py::sequence>(recovery);
+    x.recovery_min = count(r[0], "recovery MIN");
+    x.recovery_max = count(r[1], "recovery MAX");
     x.csv = optional_path(excursion_csv);
     // The stream goes on through excursions and recoveries: steps= counts
     // the learned ones (the runner's limit), not the robot's.
@@ -338,6 +340,9 @@ py::dict run(py::handle self, py::handle robot, py::handle log, py::handle live,
                          .horizon = count(evaluate_horizon, "evaluate_horizon"),
                          .seed = src.seed,
                          .keep_samples = true};
+  if (!(eval.budget >= 0.0) || !std::isfinite(eval.budget))
+    raise(PyExc_ValueError,
+          fmt::format("evaluate_budget = {}: expected a finite number >= 0", eval.budget));
   if (eval.every > 0 && src.robot.empty())
     raise(PyExc_ValueError,
           "evaluate: rollouts need a simulated robot (robot=NAME); a log or a live robot has "

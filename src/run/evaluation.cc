@@ -13,6 +13,8 @@
 #include <functional>
 #include <limits>
 #include <mutex>
+#include <stdexcept>
+#include <system_error>
 #include <thread>
 
 #include "horde/engine/probe.h"
@@ -285,8 +287,9 @@ Status RolloutEvaluator::Impl::add_worker(Robot* on, std::unique_ptr<Robot> repl
 void RolloutEvaluator::Impl::rollout(Worker& w, Task& task, std::uint64_t t,
                                      const RobotSnapshot& snapshot) {
   const RolloutPolicy& r = policies[task.policy];
-  // The snapshot fits every worker's robot: they share one configuration.
-  (void)w.robot->restore(snapshot);
+  // The snapshot fits every worker's robot (one configuration, checked when
+  // the replicas were made); a refusal would roll out from elsewhere.
+  if (Status s = w.robot->restore(snapshot); !s.ok()) throw std::runtime_error(s.message());
   w.probe->reset(*horde);  // S_t, with the horde's tables and held readings
   // Its own generator per state, policy and repeat: the actions of a
   // rollout depend neither on which states were skipped for the budget nor
@@ -382,8 +385,14 @@ Status RolloutEvaluator::at_state(const Horde& horde, std::uint64_t t) {
     work(m.workers[0]);
   } else {
     std::vector<std::thread> threads;
-    for (std::size_t i = 1; i < m.workers.size(); ++i)
-      threads.emplace_back(work, std::ref(m.workers[i]));
+    for (std::size_t i = 1; i < m.workers.size(); ++i) {
+      // A thread that cannot be started leaves its tasks to the others.
+      try {
+        threads.emplace_back(work, std::ref(m.workers[i]));
+      } catch (const std::system_error&) {
+        break;
+      }
+    }
     work(m.workers[0]);
     for (std::thread& th : threads) th.join();
   }

@@ -52,38 +52,54 @@ Result<PolicyReturns> PolicyReturns::create(const HordeSpec& spec, std::vector<s
 void PolicyReturns::start() {
   for (Group& g : groups_) {
     g.product = 1.0;
-    g.open = true;
+    g.alive = g.ks.size();
   }
   std::fill(ret_.begin(), ret_.end(), 0.0);
   std::fill(length_.begin(), length_.end(), 0u);
   std::fill(converged_.begin(), converged_.end(), std::uint8_t{0});
+  alive_.assign(demons_.size(), 1);
   n_open_ = groups_.size();
 }
 
 bool PolicyReturns::step(double epsilon) {
   for (Group& g : groups_) {
-    if (!g.open) continue;
+    if (g.alive == 0) continue;
     QuestionCounters counted;  // the engine's counts are the stream's
-    if (!g.question.evaluate({}, &counted)) {
-      // A quantity that is not finite: these returns cannot be completed.
-      g.open = false;
-      --n_open_;
-      continue;
+    const bool all_finite = g.question.evaluate({}, &counted);
+    double gamma = g.question.gamma();
+    if (!all_finite) {
+      // Not every quantity is finite. Without a finite gamma none of these
+      // returns can be completed; otherwise only the demons whose C or Z is
+      // not finite lose theirs (lambda does not enter a return). gamma is
+      // then unclamped: clamp it as the engine would.
+      if (!std::isfinite(gamma)) {
+        for (std::size_t k : g.ks) alive_[k] = 0;
+        g.alive = 0;
+        --n_open_;
+        continue;
+      }
+      gamma = std::clamp(gamma, 0.0, 1.0);
     }
-    const double gamma = g.question.gamma();
     const auto c = g.question.cumulants();
     const auto z = g.question.terminals();
     for (std::size_t i = 0; i < g.ks.size(); ++i) {
       const std::size_t k = g.ks[i];
+      if (alive_[k] == 0) continue;
+      if (!all_finite && !(std::isfinite(c[i]) && std::isfinite(z[i]))) {
+        alive_[k] = 0;
+        --g.alive;
+        continue;
+      }
       ret_[k] += g.product * (c[i] + (1.0 - gamma) * z[i]);
       ++length_[k];
     }
     g.product *= gamma;
-    if (g.product < epsilon) {
-      for (std::size_t k : g.ks) converged_[k] = 1;
-      g.open = false;
-      --n_open_;
+    if (g.alive > 0 && g.product < epsilon) {
+      for (std::size_t k : g.ks)
+        if (alive_[k] != 0) converged_[k] = 1;
+      g.alive = 0;
     }
+    if (g.alive == 0) --n_open_;
   }
   return n_open_ > 0;
 }

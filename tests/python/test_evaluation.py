@@ -67,3 +67,17 @@ def test_excursions_from_python_learn_only_the_behaviours_steps(hordefile):
     assert "following \"forward\"" in x["summary"]
     with pytest.raises(ValueError, match="no_such_policy"):
         horde.Horde(hordefile).run(robot="critterbot", steps=10, excursions="no_such_policy")
+
+
+def test_bad_evaluation_and_excursion_arguments_change_nothing(hordefile):
+    h = horde.Horde(hordefile)
+    with pytest.raises(ValueError, match="evaluate_budget"):
+        h.run(robot="critterbot", steps=10, evaluate=5, evaluate_budget=-1)
+    with pytest.raises(TypeError, match="recovery"):
+        h.run(robot="critterbot", steps=10, excursions="forward", recovery=5)
+    with pytest.raises(ValueError, match="recovery MIN"):
+        h.run(robot="critterbot", steps=10, excursions="forward", recovery=(-1, 5))
+    # Nothing was learned: the horde runs as a fresh one does.
+    fresh = horde.Horde(hordefile).run(robot="critterbot", steps=50, seed=1)
+    np.testing.assert_array_equal(h.run(robot="critterbot", steps=50, seed=1)["predictions"],
+                                  fresh["predictions"])

@@ -34,9 +34,10 @@
 // policies that need the demons' values (greedy policies, questions that
 // read other demons), the engine's values at the rollout state (a probe,
 // engine/horde.h). The options bound it: `budget` caps the rollout steps at
-// budget times the run's steps so far, skipping an evaluation state that
-// would exceed it (skips are counted; the cap depends on steps, never on
-// time, so an evaluation is the same on every machine).
+// budget times the run's steps so far: an evaluation state is skipped while
+// the rollouts so far exceed that (so the cap may be passed by one state's
+// rollouts; skips are counted). The cap depends on steps, never on time, so
+// an evaluation is the same on every machine.
 #ifndef HORDE_RUN_EVALUATION_H_
 #define HORDE_RUN_EVALUATION_H_
 

@@ -16,8 +16,9 @@
 // (engine/online_return.h), evaluated with the engine's own rules
 // (questions/question_frame.h: gamma and lambda clamped into [0, 1]). A
 // demon's return has converged once Gamma_j < epsilon (0 at a termination).
-// A state whose C, Z or gamma is not finite ends the trajectory for the
-// demons that read it: they are not converged.
+// A state whose gamma is not finite ends the returns of the demons that
+// share it, and one whose C or Z is not finite ends that demon's return: they
+// are not converged; the others go on.
 #ifndef HORDE_RUN_ROLLOUT_RETURNS_H_
 #define HORDE_RUN_ROLLOUT_RETURNS_H_
 
@@ -60,13 +61,14 @@ class PolicyReturns {
     QuestionFrame question;
     std::vector<std::size_t> ks;  // their positions in demons_
     double product = 1.0;         // Gamma so far
-    bool open = true;
+    std::size_t alive = 0;        // of ks, the returns still being summed
   };
   std::vector<std::size_t> demons_;
   std::vector<Group> groups_;
   std::vector<double> ret_;
   std::vector<std::uint32_t> length_;
   std::vector<std::uint8_t> converged_;
+  std::vector<std::uint8_t> alive_;  // (K) its return still being summed
   std::size_t n_open_ = 0;
 };
 
