@@ -390,15 +390,7 @@ py::dict run(py::handle self, py::handle robot, py::handle log, py::handle live,
     d["samples"] = x->samples();
     py::dict nrmse;
     const EvaluationCurves& c = x->curves();
-    for (std::size_t k : x->demons()) {
-      double n = 0.0, sse = 0.0;
-      for (std::size_t w = 0; w < c.window_end.size(); ++w) {
-        n += c.n[w * c.n_demons + k];
-        sse += c.sse[w * c.n_demons + k];
-      }
-      nrmse[py::str(spec.demons[k].name)] =
-          n > 0 ? std::sqrt(sse / n) / c.normaliser(k) : std::nan("");
-    }
+    for (std::size_t k : x->demons()) nrmse[py::str(spec.demons[k].name)] = c.nrmse(k);
     d["nrmse"] = nrmse;
     d["summary"] = x->summary_text(horde);
     out["excursions"] = d;

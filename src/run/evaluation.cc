@@ -449,15 +449,7 @@ double RolloutEvaluator::greedy_score(std::size_t k) const {
 
 const std::vector<EvaluationSample>& RolloutEvaluator::samples() const { return impl_->samples; }
 
-double RolloutEvaluator::nrmse(std::size_t k) const {
-  const EvaluationCurves& c = impl_->curves;
-  double n = 0.0, sse = 0.0;
-  for (std::size_t w = 0; w < c.window_end.size(); ++w) {
-    n += c.n[w * c.n_demons + k];
-    sse += c.sse[w * c.n_demons + k];
-  }
-  return n > 0 ? std::sqrt(sse / n) / c.normaliser(k) : kNaN;
-}
+double RolloutEvaluator::nrmse(std::size_t k) const { return impl_->curves.nrmse(k); }
 
 std::vector<std::string> RolloutEvaluator::policies() const {
   std::vector<std::string> out;

@@ -28,4 +28,30 @@ double EvaluationCurves::floor(std::size_t k) const {
   return std::sqrt(floor_sum[k] / floor_n[k]) / sd;
 }
 
+double EvaluationCurves::rmse(std::size_t k) const {
+  double count = 0.0, sum = 0.0;
+  for (std::size_t w = 0; w < window_end.size(); ++w) {
+    count += n[w * n_demons + k];
+    sum += sse[w * n_demons + k];
+  }
+  return count > 0 ? std::sqrt(sum / count) : std::numeric_limits<double>::quiet_NaN();
+}
+
+double EvaluationCurves::nrmse(std::size_t k) const { return rmse(k) / normaliser(k); }
+
+double EvaluationCurves::final_nrmse(std::size_t k) const {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t nw = window_end.size();
+  if (nw == 0) return kNaN;
+  const std::uint64_t last = window_end.back(), from = last - last / 10;
+  double count = 0.0, sum = 0.0;
+  for (std::size_t w = 0; w < nw; ++w)
+    if (window_end[w] > from || w + 1 == nw) {
+      count += n[w * n_demons + k];
+      sum += sse[w * n_demons + k];
+    }
+  const double scale = normaliser(k);
+  return count >= 1.0 && std::isfinite(scale) ? std::sqrt(sum / count) / scale : kNaN;
+}
+
 }  // namespace horde

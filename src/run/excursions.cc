@@ -299,7 +299,6 @@ std::string Excursions::summary_text(const Horde& horde) const {
       m.n_excursions, m.options.policy, m.options.probability, m.options.steps,
       m.options.recovery_min, m.options.recovery_max, m.n_excursion_steps, m.n_recovery_steps);
   if (!m.options.csv.empty()) out += fmt::format("  every sample: {}\n", m.options.csv);
-  const std::size_t n = c.n_demons;
   // A policy may have hundreds of demons: the first few, then a count.
   constexpr std::size_t kShown = 10;
   for (std::size_t i = 0; i < m.demons.size(); ++i) {
@@ -308,8 +307,6 @@ std::string Excursions::summary_text(const Horde& horde) const {
       out += fmt::format("  and {} more demons\n", m.demons.size() - kShown);
       break;
     }
-    double sse = 0.0;
-    for (std::size_t w = 0; w < c.window_end.size(); ++w) sse += c.sse[w * n + k];
     const double cnt = c.total_n[k];
     const std::string name = horde.spec().demons[k].name;
     if (cnt < 1.0) {
@@ -317,12 +314,8 @@ std::string Excursions::summary_text(const Horde& horde) const {
                          m.options.steps);
       continue;
     }
-    const double rmse = std::sqrt(sse / cnt);
-    const double mean = c.total_ret[k] / cnt;
-    const double var = c.total_ret2[k] / cnt - mean * mean;
-    const bool varies = cnt >= 2 && var > 1e-12 * std::max(1.0, c.total_ret2[k] / cnt);
-    out += fmt::format("  {}: {} excursion returns, RMSE {:.4g}", name, cnt, rmse);
-    if (varies) out += fmt::format(" (NRMSE {:.3g})", rmse / std::sqrt(var));
+    out += fmt::format("  {}: {} excursion returns, RMSE {:.4g}", name, cnt, c.rmse(k));
+    if (const double nr = c.nrmse(k); std::isfinite(nr)) out += fmt::format(" (NRMSE {:.3g})", nr);
     out += fmt::format(", {} cut at {} steps\n", c.cut[k], m.options.steps);
   }
   return out;

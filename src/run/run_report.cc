@@ -340,17 +340,8 @@ Result<RolloutJudgement> judge_rollouts(const Horde& horde, const GroupErrors& g
     }
   }
   // Final NRMSE: the windows that end in the last 10 % of the run, and the last.
-  const std::uint64_t last = nw > 0 ? c.window_end.back() : 0, from = last - last / 10;
-  for (std::size_t d = 0; d < n; ++d) {
-    double k = 0.0, sse = 0.0;
-    for (std::size_t w = 0; w < nw; ++w)
-      if (c.window_end[w] > from || w + 1 == nw) {
-        k += c.n[w * n + d];
-        sse += std::max(0.0, c.sse[w * n + d]);
-      }
-    if (k >= 1.0 && !horde.frozen(d) && std::isfinite(j.scale[d]))
-      j.final_nrmse[d] = std::sqrt(sse / k) / j.scale[d];
-  }
+  for (std::size_t d = 0; d < n; ++d)
+    if (!horde.frozen(d)) j.final_nrmse[d] = c.final_nrmse(d);
   // Control demons: the mean return of their greedy rollouts per window.
   j.scores_csv = "step,demon,samples,score\n";
   for (std::size_t d = 0; d < n; ++d) {
@@ -1098,14 +1089,8 @@ void excursion_section(const Excursions& x, const Horde& horde, Report& report) 
                     : std::filesystem::path(o.csv).filename().string()));
   Table t({"demon", "excursion returns", "RMSE", "NRMSE", "NRMSE against counted returns"});
   for (std::size_t k : x.demons()) {
-    double n = 0.0, sse = 0.0;
-    for (std::size_t w = 0; w < c.window_end.size(); ++w) {
-      n += c.n[w * c.n_demons + k];
-      sse += c.sse[w * c.n_demons + k];
-    }
-    const double rmse = n > 0 ? std::sqrt(sse / n) : kNaN;
-    t.add({spec.demons[k].name, fmt::format("{:.0f}", n), cell(rmse), cell(rmse / c.normaliser(k)),
-           cell(nrmse(horde.return_stats(k)))});
+    t.add({spec.demons[k].name, fmt::format("{:.0f}", c.total_n[k]), cell(c.rmse(k)),
+           cell(c.nrmse(k)), cell(nrmse(horde.return_stats(k)))});
   }
   report.table(t, 20);
 }

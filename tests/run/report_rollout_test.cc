@@ -108,6 +108,16 @@ TEST(EvaluationCurves, NormaliserIsTheDeviationOfTheReturns) {
   EXPECT_TRUE(std::isnan(c.normaliser(9)));  // no such demon
 }
 
+TEST(EvaluationCurves, ErrorsOverTheRunAndOverItsLastTenthComeFromTheWindows) {
+  const EvaluationCurves c = HandMadeCurves();
+  EXPECT_DOUBLE_EQ(c.rmse(0), std::sqrt(5.0 / 8.0));   // sse 4 + 1 over 8 samples
+  EXPECT_DOUBLE_EQ(c.nrmse(0), std::sqrt(5.0 / 8.0));  // normaliser 1
+  EXPECT_DOUBLE_EQ(c.final_nrmse(0), 0.5);             // only the window ending at 300 > 270
+  EXPECT_DOUBLE_EQ(c.final_nrmse(3), 2.0);
+  EXPECT_TRUE(std::isnan(c.rmse(1)));         // no sample
+  EXPECT_TRUE(std::isnan(c.final_nrmse(2)));  // constant returns: no normaliser
+}
+
 TEST(ReportRollout, JudgesEachDemonByItsRolloutsWithKnownNumbers) {
   Ran run;
   RunIt(run, 300);

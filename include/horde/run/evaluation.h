@@ -115,6 +115,13 @@ struct EvaluationCurves {
   // policy (no repeats: the simulator and the snapshot fix the return), NaN
   // without a normaliser.
   double floor(std::size_t k) const;
+  // Demon k's RMSE over every counted sample of the run, and that over
+  // normaliser(k) (NaN without a sample or a normaliser).
+  double rmse(std::size_t k) const;
+  double nrmse(std::size_t k) const;
+  // Its NRMSE over the windows that end in the last 10 % of the run (and the
+  // last window), as GroupErrors::final_nrmse does with counted returns.
+  double final_nrmse(std::size_t k) const;
 };
 
 class RolloutEvaluator final : public StateHook {

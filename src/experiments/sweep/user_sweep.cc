@@ -491,23 +491,6 @@ double median(std::vector<double> v) {
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// Demon k's rollout NRMSE over the windows of the last 10 % of the run (as
-// GroupErrors::final_nrmse does with counted returns): RMSE / the deviation
-// of its evaluation returns.
-double rollout_nrmse(const EvaluationCurves& c, std::size_t k) {
-  const std::size_t nw = c.window_end.size();
-  if (nw == 0) return kNaN;
-  const std::uint64_t last = c.window_end.back(), from = last - last / 10;
-  double n = 0.0, sse = 0.0;
-  for (std::size_t w = 0; w < nw; ++w)
-    if (c.window_end[w] > from || w + 1 == nw) {
-      n += c.n[w * c.n_demons + k];
-      sse += c.sse[w * c.n_demons + k];
-    }
-  const double scale = c.normaliser(k);
-  return n >= 1.0 && std::isfinite(scale) ? std::sqrt(sse / n) / scale : kNaN;
-}
-
 Status cell_error(const UserSweep& u, const SweepCell& cell, const Status& s) {
   return Status::InvalidArgument(
       fmt::format("{}: {} (seed {}): {}", u.file, cell.setting(), cell.seed, s.message()));
@@ -623,7 +606,7 @@ Result<double> user_sweep_metric(const UserSweep& u, const SweepCell& cell) {
     // A frozen demon diverged: the setting is marked so, never the best.
     if (h.frozen(d)) return score ? -kInf : kInf;
     const double v = score       ? evaluator->greedy_score(d)
-                     : evaluator ? rollout_nrmse(evaluator->curves(), d)
+                     : evaluator ? evaluator->curves().final_nrmse(d)
                                  : collector.groups().final_nrmse(d);
     if (std::isfinite(v)) values.push_back(v);
   }
